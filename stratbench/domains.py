@@ -1,0 +1,48 @@
+"""Integration domains: where an integrand's points live and how they are measured."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .errors import StratbenchValueError
+
+
+@dataclass(frozen=True)
+class Domain:
+    """A space the integrand is defined on.
+
+    Attributes
+    ----------
+    name : str
+        "cube" (x in (0,1)^dim, Lebesgue measure), "unit_disk" (x in the unit disk of R^2,
+        area measure) or "hemisphere" (unit vectors with z > 0 in R^3, solid angle).
+    point_dim : int or None
+        Length of a point's last axis (None: the primary sample dimension itself).
+    cube_dim : int or None
+        The dimension of the unit cube a warp maps onto this domain (None: any).
+    default_warp : str
+        The registered warp giving the uniform density on this domain.
+    """
+
+    name: str
+    point_dim: int | None
+    cube_dim: int | None
+    default_warp: str
+
+    def points_dim(self, dim: int) -> int:
+        """Length of x's last axis when the primary sample space has ``dim`` dimensions."""
+        return dim if self.point_dim is None else self.point_dim
+
+    def check_dim(self, dim: int, who: str) -> None:
+        """Raise unless a ``dim``-dimensional unit cube can be mapped onto this domain."""
+        if self.cube_dim is not None and dim != self.cube_dim:
+            raise StratbenchValueError(
+                f"{who} lives on the {self.name}, reached from a {self.cube_dim}D unit cube; "
+                f"got dim {dim}"
+            )
+
+
+CUBE = Domain("cube", None, None, "identity")
+UNIT_DISK = Domain("unit_disk", 2, 2, "concentric_disk")
+HEMISPHERE = Domain("hemisphere", 3, 2, "uniform_hemisphere")
+DOMAINS = {d.name: d for d in (CUBE, UNIT_DISK, HEMISPHERE)}

@@ -1,0 +1,182 @@
+"""The batch engine: many independent trials of a stratified (and warped) estimate at once."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import torch
+
+from . import integrands as _integrands
+from . import samplers as _samplers
+from . import warps as _warps
+from .budget import DEFAULT_MEMORY_BUDGET, block_trials, parse_bytes
+from .errors import NonFiniteValueError, StratbenchTypeError, StratbenchValueError
+from .integrands import Integrand
+from .samplers import Sampler
+from .streams import trial_generator
+from .warps import Warp
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """Per-trial estimates of one cell (integrand x layout x warp x dim x n).
+
+    Attributes
+    ----------
+    estimates : torch.Tensor
+        float64 ``(trials,)``: the mean of ``f(T(u)) / p(T(u))`` over each trial's n points.
+    seconds : float
+        Wall time of the whole batch (sampling, warping, evaluating, summing).
+    """
+
+    estimates: torch.Tensor
+    seconds: float
+    integrand: str
+    sampler: str
+    warp: str
+    dim: int
+    n: int
+    trials: int
+    seed: int
+    dtype: str
+    exact: float | None = None
+    abs_exact: float | None = None
+    block: int = field(default=1, compare=False)
+
+    @property
+    def mean(self) -> float:
+        """Mean of the trial estimates."""
+        return float(self.estimates.mean())
+
+    @property
+    def variance(self) -> float:
+        """Unbiased variance of the trial estimates (two-pass, float64)."""
+        return float(self.estimates.var(correction=1)) if self.trials > 1 else float("nan")
+
+
+def _check_positive_int(name: str, value) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise StratbenchTypeError(f"{name} must be an int, got {value!r}")
+    if value < 1:
+        raise StratbenchValueError(f"{name} must be >= 1, got {value}")
+
+
+def resolve_cell(integrand, sampler, warp, dim: int) -> tuple[Integrand, Sampler, Warp]:
+    """Turn names, instances or callables into the three objects of a cell, checking that the
+    warp's codomain is the integrand's domain and that both accept ``dim``.
+    """
+    _check_positive_int("dim", dim)
+    f = _integrands.resolve(integrand, dim)
+    layout = _samplers.resolve(sampler)
+    density = _warps.resolve(warp, f.domain.default_warp)
+    if density.codomain != f.domain:
+        raise StratbenchValueError(
+            f"warp {density.name} maps onto the {density.codomain.name}, but integrand {f.name} "
+            f"lives on the {f.domain.name}; use a warp onto the {f.domain.name} "
+            f"(e.g. {f.domain.default_warp})"
+        )
+    density.check_dim(dim)
+    return f, layout, density
+
+
+def _first_bad(values: torch.Tensor) -> tuple[int, int]:
+    bad = (~torch.isfinite(values)).nonzero()[0]
+    return int(bad[0]), int(bad[1])
+
+
+def run_trials(
+    integrand,
+    sampler,
+    *,
+    dim: int,
+    n: int,
+    trials: int,
+    seed: int = 0,
+    warp=None,
+    dtype: torch.dtype = torch.float64,
+    device: str | torch.device = "cpu",
+    memory_budget: int | str = DEFAULT_MEMORY_BUDGET,
+) -> TrialResult:
+    """Estimate the integral ``trials`` times with ``n`` stratified points each.
+
+    Parameters
+    ----------
+    integrand : str, Integrand or callable
+        A registered name (built for ``dim``), an Integrand, or any callable
+        ``x[..., dim] -> [...]`` on the unit cube.
+    sampler : str or Sampler
+        The strata layout; ``n`` must be admissible for it.
+    dim : int
+        Dimension of the unit cube the layout stratifies (the primary sample space).
+    n, trials : int
+        Points per trial and number of independent trials.
+    seed : int
+        Trial t draws from a generator that depends on ``(seed, t)`` only, so estimates are
+        bit-identical for every memory budget.
+    warp : str, Warp or None
+        Importance density ``x = T(u)``; None takes the integrand domain's uniform warp.
+    dtype : torch.dtype
+        Precision of points and integrand values; sums always accumulate in float64.
+    device : str or torch.device
+        Where points are warped and evaluated (points are drawn on the CPU).
+    memory_budget : int or str
+        Upper bound on the working set (bytes, or e.g. ``"256MiB"``).
+
+    Returns
+    -------
+    TrialResult
+        ``estimates`` (float64, ``(trials,)``) and ``seconds``.
+
+    Raises
+    ------
+    NonFiniteValueError
+        If f(T(u)) / p(T(u)) is NaN or infinite, naming the integrand, trial and point.
+
+    Examples
+    --------
+    >>> import stratbench as sb
+    >>> res = sb.run_trials(lambda x: x.sum(-1), "jittered", dim=2, n=64, trials=8, seed=0)
+    >>> res.estimates.shape
+    torch.Size([8])
+    """
+    f, layout, density = resolve_cell(integrand, sampler, warp, dim)
+    for name, value in (("n", n), ("trials", trials)):
+        _check_positive_int(name, value)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise StratbenchValueError(f"seed must be an int >= 0, got {seed!r}")
+    if dtype not in (torch.float32, torch.float64):
+        raise StratbenchTypeError(f"dtype must be torch.float32 or torch.float64, got {dtype}")
+    layout.check(n, dim)
+    budget = parse_bytes(memory_budget)
+    itemsize = torch.empty((), dtype=dtype).element_size()
+    block = block_trials(n, dim, f.point_dim, itemsize, budget)
+    device = torch.device(device)
+
+    estimates = torch.empty(trials, dtype=torch.float64)
+    start = time.perf_counter()
+    for first in range(0, trials, block):
+        count = min(block, trials - first)
+        u = torch.empty(count, n, dim, dtype=dtype)
+        for k in range(count):
+            gen = trial_generator(seed, first + k)
+            u[k] = layout.sample(n, dim, trials=1, generator=gen, dtype=dtype)[0]
+        u = u.to(device)
+        x = density.forward(u)
+        values = f(x) * density.weight(u, x)
+        if not bool(torch.isfinite(values).all()):
+            t, i = _first_bad(values)
+            raise NonFiniteValueError(
+                f"integrand {f.name} (layout {layout.name}, warp {density.name}, dim {dim}, "
+                f"n {n}) gave {values[t, i].item()} in trial {first + t} at point {i}: "
+                f"u = {u[t, i].tolist()}, x = {x[t, i].tolist()}"
+            )
+        values = values.to(torch.float64).cpu()
+        for k in range(count):
+            estimates[first + k] = values[k].sum() / n
+    seconds = time.perf_counter() - start
+    return TrialResult(
+        estimates=estimates, seconds=seconds, integrand=f.name, sampler=layout.name,
+        warp=density.name, dim=dim, n=n, trials=trials, seed=seed, dtype=str(dtype).replace("torch.", ""),
+        exact=f.exact, abs_exact=f.abs_exact, block=block,
+    )

@@ -1,0 +1,57 @@
+"""Exception types raised at stratbench's boundaries.
+
+Wrong kinds of argument raise :class:`StratbenchTypeError` (a ``TypeError``), wrong values
+raise :class:`StratbenchValueError` (a ``ValueError``); messages name the parameter, the value
+and what is valid.
+"""
+
+from __future__ import annotations
+
+
+class StratbenchError(Exception):
+    """Base class of every error stratbench raises on purpose."""
+
+
+class StratbenchTypeError(StratbenchError, TypeError):
+    """An argument of the wrong kind."""
+
+
+class StratbenchValueError(StratbenchError, ValueError):
+    """An argument of the right kind with an invalid value."""
+
+
+class UnknownNameError(StratbenchValueError, KeyError):
+    """A registry lookup for a name that is not registered."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class InadmissibleSampleCount(StratbenchValueError):
+    """A layout was asked for a number of points it cannot produce.
+
+    Attributes
+    ----------
+    n : int
+        The requested number of points.
+    nearest : list of int
+        The closest admissible counts (below and above), for the message and for rounding.
+    """
+
+    def __init__(self, message: str, n: int, nearest: list[int]):
+        super().__init__(message)
+        self.n = n
+        self.nearest = nearest
+
+
+class NonFiniteValueError(StratbenchError, ArithmeticError):
+    """An integrand (or a warp's density) produced NaN or infinity during a run."""
+
+
+class ConfigError(StratbenchValueError):
+    """A config failed validation; ``problems`` lists every ``(key_path, message)`` found."""
+
+    def __init__(self, problems: list[tuple[str, str]]):
+        self.problems = list(problems)
+        lines = [f"{path}: {message}" if path else message for path, message in self.problems]
+        super().__init__(f"{len(lines)} problem(s) in config:\n  " + "\n  ".join(lines))

@@ -1,0 +1,48 @@
+"""Strata layouts (samplers): the registry and every built-in layout.
+
+>>> import stratbench as sb
+>>> "jittered" in sb.samplers.names()
+True
+"""
+
+from __future__ import annotations
+
+from ..registry import Registry
+from .base import Sampler, Stratification, open_unit_interval
+from .correlated_multi_jittered import CorrelatedMultiJittered
+from .grid import Grid
+from .independent import Independent
+from .jittered import Jittered
+from .latin_hypercube import LatinHypercube
+from .multi_jittered import MultiJittered
+from .padded import Padded
+from .sobol import Sobol
+
+registry: Registry[Sampler] = Registry("sampler")
+register = registry.register
+names = registry.names
+get = registry.get
+lookup = registry.lookup
+parameters = registry.parameters
+
+register("independent")(Independent)
+register("jittered")(Jittered)
+register("grid")(Grid)
+register("latin_hypercube")(LatinHypercube)
+register("multi_jittered")(MultiJittered)
+register("correlated_multi_jittered")(CorrelatedMultiJittered)
+register("padded")(Padded)
+register("sobol")(Sobol)
+
+
+def resolve(sampler: str | Sampler) -> Sampler:
+    """A Sampler from a registered name or an instance (passed through)."""
+    if isinstance(sampler, Sampler):
+        return sampler
+    if isinstance(sampler, str):
+        return get(sampler)
+    raise TypeError(f"sampler must be a registered name or a Sampler, got {type(sampler).__name__}")
+
+
+__all__ = ["Sampler", "Stratification", "open_unit_interval", "register", "names", "get",
+           "lookup", "parameters", "resolve", "registry"]

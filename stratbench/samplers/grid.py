@@ -1,0 +1,52 @@
+"""A fixed grid of M^dim strata filled with n / M^dim points each (the seed's pseudocode)."""
+
+from __future__ import annotations
+
+from ..errors import StratbenchValueError
+from .base import Sampler, Stratification
+from .cells import jitter_cells
+from .jittered import _positive_int
+
+
+class Grid(Sampler):
+    """Fixed strata: M cells per axis, n a multiple of M^dim (``integrateMCStratified(f, M, N)``).
+
+    Parameters
+    ----------
+    strata : int
+        Cells per dimension (M), fixed while n grows; default 2.
+    """
+
+    #: cells a grid may hold before it is refused (memory for the cell table)
+    max_cells = 2**24
+
+    def __init__(self, strata: int = 2):
+        self.strata_per_axis = _positive_int("strata", strata)
+
+    def _cells(self, dim):
+        cells = self.strata_per_axis**dim
+        if cells > self.max_cells:
+            raise StratbenchValueError(
+                f"grid strata={self.strata_per_axis} in dim {dim} makes {cells} cells "
+                f"(more than {self.max_cells}); lower strata"
+            )
+        return cells
+
+    def admits(self, n, dim):
+        return n % self._cells(dim) == 0
+
+    def admissible_rule(self, dim):
+        return f"n a multiple of {self.strata_per_axis}^{dim} = {self._cells(dim)}"
+
+    def nearest(self, n, dim):
+        cells = self._cells(dim)
+        below = (n // cells) * cells
+        return ([below] if below >= cells else []) + [below + cells]
+
+    def strata(self, n, dim):
+        cells = self._cells(dim)
+        return [Stratification(tuple(range(dim)), (self.strata_per_axis,) * dim, n // cells)]
+
+    def _sample(self, n, dim, trials, generator):
+        per_cell = n // self._cells(dim)
+        return jitter_cells((self.strata_per_axis,) * dim, per_cell, trials, generator)

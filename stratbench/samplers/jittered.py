@@ -1,0 +1,79 @@
+"""Jittered sampling: M^dim equal cells (or explicit per-axis counts), k points in each."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from ..errors import StratbenchTypeError, StratbenchValueError
+from .base import Sampler, Stratification, integer_root
+from .cells import jitter_cells
+
+
+def _positive_int(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise StratbenchTypeError(f"{name} must be an int, got {value!r}")
+    if value < 1:
+        raise StratbenchValueError(f"{name} must be >= 1, got {value}")
+    return value
+
+
+class Jittered(Sampler):
+    """Jittered (stratified) sampling: n = per_stratum * M^dim, one jittered point per cell.
+
+    Parameters
+    ----------
+    per_stratum : int
+        Points in each cell (k); default 1.
+    strata : list of int, optional
+        Explicit cells per dimension (e.g. ``[4, 4, 2]``), so n = k * prod(strata); makes high
+        dimensions usable. When omitted, M = (n / k)^(1/dim) cells along every axis.
+    """
+
+    def __init__(self, per_stratum: int = 1, strata: Sequence[int] | None = None):
+        self.per_stratum = _positive_int("per_stratum", per_stratum)
+        if strata is not None:
+            if isinstance(strata, (str, bytes)) or not isinstance(strata, Sequence) or not strata:
+                raise StratbenchTypeError(f"strata must be a non-empty list of ints, got {strata!r}")
+            strata = [_positive_int(f"strata[{i}]", s) for i, s in enumerate(strata)]
+        self.strata_per_axis = None if strata is None else tuple(strata)
+
+    def cells(self, n: int, dim: int) -> tuple[int, ...] | None:
+        """Cells per axis for ``(n, dim)``, or None if n is not admissible."""
+        if self.strata_per_axis is not None:
+            if len(self.strata_per_axis) != dim:
+                return None
+            ok = n == self.per_stratum * math.prod(self.strata_per_axis)
+            return self.strata_per_axis if ok else None
+        if n % self.per_stratum:
+            return None
+        m = integer_root(n // self.per_stratum, dim)
+        return (m,) * dim if m else None
+
+    def admits(self, n, dim):
+        return self.cells(n, dim) is not None
+
+    def admissible_rule(self, dim):
+        if self.strata_per_axis is not None:
+            if len(self.strata_per_axis) != dim:
+                return f"dim = len(strata) = {len(self.strata_per_axis)}"
+            return f"n = {self.per_stratum}*prod(strata) = {self.per_stratum * math.prod(self.strata_per_axis)}"
+        return f"n = {self.per_stratum}*M^{dim}"
+
+    def nearest(self, n, dim):
+        if self.strata_per_axis is not None:
+            if len(self.strata_per_axis) != dim:
+                return []
+            return [self.per_stratum * math.prod(self.strata_per_axis)]
+        root = max(1, int((n / self.per_stratum) ** (1.0 / dim)))
+        options = {self.per_stratum * m**dim for m in (root - 1, root, root + 1, root + 2) if m >= 1}
+        below = [m for m in options if m < n]
+        above = [m for m in options if m > n]
+        return ([max(below)] if below else []) + ([min(above)] if above else [])
+
+    def strata(self, n, dim):
+        counts = self.cells(n, dim)
+        return [Stratification(tuple(range(dim)), counts, self.per_stratum)]
+
+    def _sample(self, n, dim, trials, generator):
+        return jitter_cells(self.cells(n, dim), self.per_stratum, trials, generator)

@@ -1,0 +1,68 @@
+"""pbrt-v4 style padded strata: 1D/2D jittered blocks joined by random permutations."""
+
+from __future__ import annotations
+
+from ..errors import StratbenchValueError
+from .base import Sampler, Stratification, integer_root
+from .cells import jitter_cells
+from .jittered import _positive_int
+from .pairs import compose_blocks, dimension_blocks
+
+
+class Padded(Sampler):
+    """Padded 1D/2D strata (pbrt-v4 ``StratifiedSampler``): each block jittered on its own.
+
+    Dimensions are grouped in blocks of ``block_size`` (1 or 2; an odd last dimension forms a
+    1D block); each block is a jittered set of n points and every block after the first is
+    shuffled by an independent random permutation per trial. Only the blocks' marginals are
+    stratified, so a non-separable integrand across blocks sees plain Monte Carlo's rate.
+
+    Parameters
+    ----------
+    block_size : int
+        1 or 2 dimensions per block; default 2 (n = per_stratum * M^2 then).
+    per_stratum : int
+        Points in each block cell; default 1.
+    """
+
+    def __init__(self, block_size: int = 2, per_stratum: int = 1):
+        if block_size not in (1, 2) or isinstance(block_size, bool):
+            raise StratbenchValueError(f"block_size must be 1 or 2, got {block_size!r}")
+        self.block_size = block_size
+        self.per_stratum = _positive_int("per_stratum", per_stratum)
+
+    def _cells(self, n, width):
+        if n % self.per_stratum:
+            return None
+        m = integer_root(n // self.per_stratum, width)
+        return (m,) * width if m else None
+
+    def _widths(self, dim):
+        return {len(dims) for dims in dimension_blocks(dim, self.block_size)}
+
+    def admits(self, n, dim):
+        return all(self._cells(n, w) for w in self._widths(dim))
+
+    def admissible_rule(self, dim):
+        width = max(self._widths(dim))
+        return f"n = {self.per_stratum}*M^{width}"
+
+    def nearest(self, n, dim):
+        width = max(self._widths(dim))
+        root = max(1, int((n / self.per_stratum) ** (1.0 / width)))
+        options = sorted({self.per_stratum * m**width for m in (root - 1, root, root + 1, root + 2) if m >= 1})
+        below = [m for m in options if m < n]
+        above = [m for m in options if m > n]
+        return ([below[-1]] if below else []) + ([above[0]] if above else [])
+
+    def strata(self, n, dim):
+        return [
+            Stratification(dims, self._cells(n, len(dims)), self.per_stratum)
+            for dims in dimension_blocks(dim, self.block_size)
+        ]
+
+    def _sample(self, n, dim, trials, generator):
+        def block(n, width, trials, generator):
+            return jitter_cells(self._cells(n, width), self.per_stratum, trials, generator)
+
+        return compose_blocks(n, dim, trials, generator, block, self.block_size)

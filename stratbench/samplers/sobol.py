@@ -1,0 +1,109 @@
+"""Scrambled Sobol' points, an independent scramble per trial, n = 2^m."""
+
+from __future__ import annotations
+
+import functools
+
+import torch
+from torch.quasirandom import SobolEngine
+
+from ..errors import StratbenchValueError
+from .base import Sampler, Stratification
+
+BITS = SobolEngine.MAXBIT  # 30: the resolution of torch's direction numbers
+
+
+@functools.lru_cache(maxsize=32)
+def direction_numbers(dim: int) -> torch.Tensor:
+    """Joe-Kuo direction numbers as torch ships them: int64 ``(dim, BITS)``, bit j of the index."""
+    return SobolEngine(dim, scramble=False).sobolstate.clone()
+
+
+def _bits(words: torch.Tensor) -> torch.Tensor:
+    """Binary digits of ``words`` (most significant first): float64 ``(..., BITS)``."""
+    shifts = torch.arange(BITS - 1, -1, -1, dtype=torch.int64)
+    return ((words.unsqueeze(-1) >> shifts) & 1).to(torch.float64)
+
+
+def _words(bits: torch.Tensor) -> torch.Tensor:
+    """Inverse of ``_bits``."""
+    weights = 2 ** torch.arange(BITS - 1, -1, -1, dtype=torch.int64)
+    return (bits.to(torch.int64) * weights).sum(-1)
+
+
+def linear_matrix_scramble(
+    directions: torch.Tensor, trials: int, generator: torch.Generator
+) -> torch.Tensor:
+    """Matoušek's linear matrix scramble of direction numbers, one per trial and dimension.
+
+    Each output digit r is digit r XOR a random combination of the more significant digits
+    (a random unit lower-triangular matrix over GF(2)), which keeps every (t, m, s)-net property.
+
+    Parameters
+    ----------
+    directions : torch.Tensor
+        int64 ``(dim, m)``.
+
+    Returns
+    -------
+    torch.Tensor
+        int64 ``(trials, dim, m)``.
+    """
+    dim, _ = directions.shape
+    lower = torch.randint(0, 2, (trials, dim, BITS, BITS), generator=generator, dtype=torch.int64)
+    lower = lower.tril(-1) + torch.eye(BITS, dtype=torch.int64)
+    digits = _bits(directions).unsqueeze(0)  # (1, dim, m, BITS)
+    mixed = torch.matmul(digits, lower.transpose(-1, -2).to(torch.float64)).remainder_(2)
+    return _words(mixed)
+
+
+class Sobol(Sampler):
+    """Scrambled Sobol' (Joe-Kuo directions), n = 2^m, an independent scramble per trial.
+
+    Points are the full first 2^m points, formed by XOR-doubling from the scrambled direction
+    numbers; each coordinate's 30 digits are completed by a uniform fill below the last digit,
+    so every point is exactly uniform and strictly inside (0, 1).
+
+    Parameters
+    ----------
+    scramble : {"lms", "shift"}
+        "lms": linear matrix scramble plus digital shift (torch's ``SobolEngine(scramble=True)``
+        construction); "shift": random digital shift only.
+    """
+
+    max_dim = SobolEngine.MAXDIM
+
+    def __init__(self, scramble: str = "lms"):
+        if scramble not in ("lms", "shift"):
+            raise StratbenchValueError(f"scramble must be 'lms' or 'shift', got {scramble!r}")
+        self.scramble = scramble
+
+    def admits(self, n, dim):
+        return n & (n - 1) == 0 and n <= 2**BITS
+
+    def admissible_rule(self, dim):
+        return "n = 2^m"
+
+    def nearest(self, n, dim):
+        low = 1 << (n.bit_length() - 1)
+        return [low] if low * 2 > 2**BITS else [low, low * 2]
+
+    def strata(self, n, dim):
+        m = n.bit_length() - 1
+        if dim < 2:
+            return [Stratification((0,), (n,), 1)]
+        return [Stratification((0, 1), (2**a, 2 ** (m - a)), 1) for a in range(m + 1)]
+
+    def _sample(self, n, dim, trials, generator):
+        m = n.bit_length() - 1
+        directions = direction_numbers(dim)[:, :m]
+        if self.scramble == "lms" and m:
+            scrambled = linear_matrix_scramble(directions, trials, generator)
+        else:
+            scrambled = directions.unsqueeze(0).expand(trials, dim, m)
+        shift = torch.randint(0, 2**BITS, (trials, 1, dim), generator=generator, dtype=torch.int64)
+        words = shift
+        for j in range(m):
+            words = torch.cat([words, words ^ scrambled[:, :, j].unsqueeze(1)], dim=1)
+        fill = torch.rand(trials, n, dim, generator=generator, dtype=torch.float64)
+        return fill.add_(words.to(torch.float64)).mul_(2.0**-BITS)

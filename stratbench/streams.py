@@ -1,0 +1,25 @@
+"""Per-trial random streams: trial t of seed s always draws from the same generator state."""
+
+from __future__ import annotations
+
+import torch
+
+_MASK64 = (1 << 64) - 1
+
+
+def splitmix64(value: int) -> int:
+    """One round of the splitmix64 finaliser (Steele, Lea and Flood 2014): a 64-bit mixer."""
+    z = (value + 0x9E3779B97F4A7C15) & _MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return z ^ (z >> 31)
+
+
+def trial_seed(seed: int, trial: int) -> int:
+    """The 63-bit generator seed of ``trial`` under experiment ``seed``."""
+    return splitmix64(splitmix64(seed & _MASK64) ^ (trial & _MASK64)) >> 1
+
+
+def trial_generator(seed: int, trial: int) -> torch.Generator:
+    """A CPU ``torch.Generator`` whose state depends only on ``(seed, trial)``."""
+    return torch.Generator().manual_seed(trial_seed(seed, trial))
