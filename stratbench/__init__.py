@@ -1,12 +1,16 @@
 """stratbench: measure how stratified layouts reduce Monte Carlo variance."""
 
 from . import integrands, samplers, warps
+from .analysis import (ConvergenceFit, expected_slope, fit_convergence, fit_power_law,
+                       halving_factor, sweep, verdict)
 from .engine import TrialResult, run_trials
 from .errors import (ConfigError, InadmissibleSampleCount, NonFiniteValueError, StratbenchError,
                      StratbenchTypeError, StratbenchValueError, UnknownNameError)
 
 __version__ = "0.1.0"
 
-__all__ = ["samplers", "integrands", "warps", "run_trials", "TrialResult", "StratbenchError",
+__all__ = ["samplers", "integrands", "warps", "run_trials", "TrialResult", "sweep",
+           "fit_convergence", "fit_power_law", "ConvergenceFit", "expected_slope",
+           "halving_factor", "verdict", "StratbenchError",
            "StratbenchTypeError", "StratbenchValueError", "UnknownNameError",
            "InadmissibleSampleCount", "NonFiniteValueError", "ConfigError", "__version__"]

@@ -157,13 +157,10 @@ def run_trials(
     start = time.perf_counter()
     for first in range(0, trials, block):
         count = min(block, trials - first)
-        u = torch.empty(count, n, dim, dtype=dtype)
-        for k in range(count):
-            gen = trial_generator(seed, first + k)
-            u[k] = layout.sample(n, dim, trials=1, generator=gen, dtype=dtype)[0]
-        u = u.to(device)
+        generators = [trial_generator(seed, trial) for trial in range(first, first + count)]
+        u = layout.sample_streams(n, dim, generators, dtype).to(device)
         x = density.forward(u)
-        values = f(x) * density.weight(u, x)
+        values = f(x) if density.is_identity else f(x) * density.weight(u, x)
         if not bool(torch.isfinite(values).all()):
             t, i = _first_bad(values)
             raise NonFiniteValueError(

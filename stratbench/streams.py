@@ -23,3 +23,15 @@ def trial_seed(seed: int, trial: int) -> int:
 def trial_generator(seed: int, trial: int) -> torch.Generator:
     """A CPU ``torch.Generator`` whose state depends only on ``(seed, trial)``."""
     return torch.Generator().manual_seed(trial_seed(seed, trial))
+
+
+def derive_seed(seed: int, *keys) -> int:
+    """A 63-bit seed for a sub-experiment named by ``keys`` (stable across runs and machines).
+
+    Cells of a sweep or a config get distinct, independent streams, so the variances at
+    different n are independent estimates (as the slope fit assumes).
+    """
+    import hashlib
+
+    digest = hashlib.blake2b(repr((int(seed), *keys)).encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "little") >> 1

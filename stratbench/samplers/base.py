@@ -182,6 +182,30 @@ class Sampler(ABC):
             )
         return open_unit_interval(points.to(device=device, dtype=dtype))
 
+    def sample_streams(
+        self, n: int, dim: int, generators: list[torch.Generator], dtype: torch.dtype = torch.float64
+    ) -> torch.Tensor:
+        """One point set per generator: ``(len(generators), n, dim)`` in the open cube.
+
+        Set k depends only on ``generators[k]``; this is how the engine gives each trial its
+        own stream. ``(n, dim)`` must already have passed :meth:`check`. Layouts whose
+        randomness is a few words per set override :meth:`_sample_streams` to build all sets
+        in one vectorised pass.
+        """
+        points = self._sample_streams(n, dim, generators)
+        if points.shape != (len(generators), n, dim):
+            raise RuntimeError(
+                f"{self.name}._sample_streams returned shape {tuple(points.shape)}, "
+                f"expected {(len(generators), n, dim)}"
+            )
+        return open_unit_interval(points.to(dtype=dtype))
+
+    def _sample_streams(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
+        out = torch.empty(len(generators), n, dim, dtype=torch.float64)
+        for k, generator in enumerate(generators):
+            out[k] = self._sample(n, dim, 1, generator)[0]
+        return out
+
     @abstractmethod
     def _sample(self, n: int, dim: int, trials: int, generator: torch.Generator) -> torch.Tensor:
         """Float64 points of shape ``(trials, n, dim)`` in [0, 1), from ``generator`` only."""

@@ -12,3 +12,9 @@ class Independent(Sampler):
 
     def _sample(self, n, dim, trials, generator):
         return torch.rand(trials, n, dim, generator=generator, dtype=torch.float64)
+
+    def _sample_streams(self, n, dim, generators):
+        out = torch.empty(len(generators), n, dim, dtype=torch.float64)
+        for k, generator in enumerate(generators):
+            torch.rand(n, dim, generator=generator, dtype=torch.float64, out=out[k])
+        return out

@@ -28,6 +28,8 @@ class Warp(ABC):
 
     name: ClassVar[str] = "warp"
     codomain: ClassVar[Domain] = CUBE
+    #: x = u and weight 1 (the engine then skips the multiplication)
+    is_identity: ClassVar[bool] = False
 
     def check_dim(self, dim: int) -> None:
         """Raise unless the warp maps a ``dim``-dimensional unit cube."""

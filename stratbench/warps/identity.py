@@ -10,6 +10,8 @@ from .base import Warp
 class Identity(Warp):
     """The uniform density on the unit cube: x = u, p(x) = 1."""
 
+    is_identity = True
+
     def _forward(self, u):
         return u
 

@@ -1,0 +1,9 @@
+"""Analysis: sweeps over N, power-law fits with intervals, theory and verdicts."""
+
+from .fit import ConvergenceFit, fit_convergence, fit_power_law, verdict
+from .moments import SampleMoments, sample_moments
+from .sweep import COLUMNS, summarise, sweep
+from .theory import expected_slope, halving_factor
+
+__all__ = ["ConvergenceFit", "fit_convergence", "fit_power_law", "verdict", "SampleMoments",
+           "sample_moments", "COLUMNS", "summarise", "sweep", "expected_slope", "halving_factor"]

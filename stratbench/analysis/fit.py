@@ -1,0 +1,179 @@
+"""Power-law fits of variance (or cost) against N, with confidence intervals and verdicts."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from ..errors import StratbenchValueError
+
+
+@dataclass(frozen=True)
+class ConvergenceFit:
+    """A fit of log y = intercept + slope * log N.
+
+    Attributes
+    ----------
+    slope, stderr : float
+        Fitted exponent and its standard error.
+    ci_low, ci_high : float
+        Two-sided confidence interval at ``confidence``.
+    intercept : float
+        Natural-log intercept (y at N = 1 is exp(intercept)).
+    n_min, n_max : int
+        Range of N the fit used; ``n_start`` is the smallest N supplied, so N below ``n_min``
+        was judged pre-asymptotic (when ``window="asymptotic"``).
+    points : int
+        Number of N values fitted.
+    method : str
+        "wls" (weights from the standard errors of y) or "ols".
+    """
+
+    slope: float
+    stderr: float
+    ci_low: float
+    ci_high: float
+    intercept: float
+    n_min: int
+    n_max: int
+    n_start: int
+    points: int
+    confidence: float
+    method: str
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` lies inside the confidence interval."""
+        return self.ci_low <= value <= self.ci_high
+
+    @property
+    def pre_asymptotic(self) -> bool:
+        """True when small N were left out of the fit as pre-asymptotic."""
+        return self.n_min > self.n_start
+
+
+def _line(x, y, w):
+    """Weighted least squares of y on x; returns slope, intercept, their covariance, chi2."""
+    design = np.column_stack([np.ones_like(x), x])
+    wd = design * w[:, None]
+    normal = design.T @ wd
+    cov = np.linalg.inv(normal)
+    beta = cov @ (wd.T @ y)
+    resid = y - design @ beta
+    return beta[1], beta[0], cov, float(np.sum(w * resid**2))
+
+
+def _curvature_z(x, y, w) -> float:
+    """|z| of the quadratic term of a weighted fit in log N (a test for a bending curve)."""
+    design = np.column_stack([np.ones_like(x), x - x.mean(), (x - x.mean()) ** 2])
+    wd = design * w[:, None]
+    cov = np.linalg.inv(design.T @ wd)
+    beta = cov @ (wd.T @ y)
+    resid = y - design @ beta
+    dof = len(x) - 3
+    scale = max(1.0, float(np.sum(w * resid**2)) / dof) if dof > 0 else 1.0
+    return abs(beta[2]) / math.sqrt(cov[2, 2] * scale)
+
+
+def fit_power_law(
+    ns,
+    values,
+    value_stderr=None,
+    *,
+    confidence: float = 0.95,
+    window: str = "all",
+    curvature_alpha: float = 1e-3,
+) -> ConvergenceFit:
+    """Fit ``values ~ C * ns**slope`` in log-log space.
+
+    With ``value_stderr`` the fit is weighted least squares with var(log y) = (se(y) / y)^2;
+    the slope's standard error is the larger of the weights-implied one and the one scaled by
+    the residual scatter (so a curve that does not follow a line widens its own interval);
+    the interval uses Student's t with points - 2 degrees of freedom when the scatter
+    dominates, the normal law otherwise. Without it, ordinary least squares with t.
+
+    Parameters
+    ----------
+    ns, values : array-like
+        Positive sample counts and the quantity at each (variance, MSE or seconds).
+    value_stderr : array-like, optional
+        Standard errors of ``values``.
+    confidence : float
+        Two-sided confidence level of the interval.
+    window : {"all", "asymptotic"}
+        "asymptotic" drops the smallest N, one at a time, while a quadratic term in log N is
+        significant at ``curvature_alpha`` (two-sided), keeping at least 3 points.
+
+    Returns
+    -------
+    ConvergenceFit
+    """
+    x = np.log(np.asarray(ns, dtype=float))
+    y_raw = np.asarray(values, dtype=float)
+    if x.shape != y_raw.shape or x.ndim != 1:
+        raise StratbenchValueError("ns and values must be 1-D and of equal length")
+    if not 0 < confidence < 1:
+        raise StratbenchValueError(f"confidence must be in (0, 1), got {confidence}")
+    if window not in ("all", "asymptotic"):
+        raise StratbenchValueError(f"window must be 'all' or 'asymptotic', got {window!r}")
+    keep = np.isfinite(x) & np.isfinite(y_raw) & (y_raw > 0)
+    if value_stderr is not None:
+        se = np.asarray(value_stderr, dtype=float)
+        keep &= np.isfinite(se) & (se > 0)
+        w_all = np.where(keep, (y_raw / np.where(se > 0, se, 1.0)) ** 2, 0.0)
+    else:
+        w_all = np.ones_like(x)
+    if keep.sum() < 3:
+        raise StratbenchValueError(
+            f"a slope fit needs at least 3 positive, finite values; got {int(keep.sum())}"
+        )
+    order = np.argsort(x[keep])
+    x, y, w = x[keep][order], np.log(y_raw[keep])[order], w_all[keep][order]
+    n_start = int(round(math.exp(x[0])))
+    if window == "asymptotic":
+        z_crit = stats.norm.isf(curvature_alpha / 2)
+        while len(x) >= 4 and _curvature_z(x, y, w) > z_crit:
+            x, y, w = x[1:], y[1:], w[1:]
+    slope, intercept, cov, chi2 = _line(x, y, w)
+    dof = len(x) - 2
+    if value_stderr is None:
+        scale, dist = chi2 / dof if dof > 0 else math.nan, stats.t(dof) if dof > 0 else None
+        stderr = math.sqrt(cov[1, 1] * scale) if dof > 0 else math.nan
+        method = "ols"
+    else:
+        scale = chi2 / dof if dof > 0 else 1.0
+        scaled = dof > 0 and scale > 1.0
+        stderr = math.sqrt(cov[1, 1] * (scale if scaled else 1.0))
+        dist = stats.t(dof) if scaled else stats.norm()
+        method = "wls"
+    q = dist.isf((1 - confidence) / 2) if dist is not None else math.nan
+    return ConvergenceFit(
+        slope=float(slope), stderr=float(stderr), ci_low=float(slope - q * stderr),
+        ci_high=float(slope + q * stderr), intercept=float(intercept),
+        n_min=int(round(math.exp(x[0]))), n_max=int(round(math.exp(x[-1]))), n_start=n_start,
+        points=len(x), confidence=confidence, method=method,
+    )
+
+
+def fit_convergence(ns, variances, variance_stderr=None, **options) -> ConvergenceFit:
+    """Slope of log variance against log N (see :func:`fit_power_law` for the options).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ns = np.array([16, 64, 256, 1024])
+    >>> round(fit_convergence(ns, 3.0 * ns ** -2.0).slope, 6)
+    -2.0
+    """
+    return fit_power_law(ns, variances, variance_stderr, **options)
+
+
+def verdict(fit: ConvergenceFit, expected: float | None) -> str:
+    """"consistent", "faster" (steeper than theory), "slower", or "no theory"."""
+    if expected is None or not math.isfinite(fit.slope):
+        return "no theory"
+    if fit.contains(expected):
+        return "consistent"
+    return "faster" if fit.ci_high < expected else "slower"

@@ -1,0 +1,117 @@
+"""Sweeps over N: one row of moments, errors and costs per sample count."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import torch
+
+from ..budget import DEFAULT_MEMORY_BUDGET
+from ..engine import TrialResult, resolve_cell, run_trials
+from ..errors import StratbenchValueError
+from ..streams import derive_seed
+from .moments import sample_moments
+
+COLUMNS = [
+    "integrand", "sampler", "warp", "dim", "smoothness", "n_requested", "n", "rounded", "trials",
+    "seed", "dtype", "mean", "variance", "variance_stderr", "stderr", "exact", "bias", "mse",
+    "rmse", "abs_exact", "normalised_rmse", "seconds", "seconds_per_trial", "efficiency",
+    "kurtosis", "max_share",
+]
+
+
+def summarise(result: TrialResult, *, smoothness: str | None = None, n_requested: int | None = None) -> dict:
+    """One sweep row from a :class:`TrialResult`.
+
+    ``mse`` and ``bias`` are against the integrand's exact value (NaN when unknown);
+    ``normalised_rmse`` divides by the integral of |f| (meaningful for near-zero integrals);
+    ``efficiency`` = 1 / (mse * seconds per trial), the work-normalised accuracy.
+    """
+    moments = sample_moments(result.estimates)
+    exact = result.exact
+    if exact is not None:
+        err = result.estimates - exact
+        mse = float((err * err).mean())
+        bias = moments.mean - exact
+    else:
+        mse = bias = math.nan
+    per_trial = result.seconds / result.trials
+    abs_exact = result.abs_exact
+    rmse = math.sqrt(mse) if mse == mse else math.nan
+    return {
+        "integrand": result.integrand, "sampler": result.sampler, "warp": result.warp,
+        "dim": result.dim, "smoothness": smoothness,
+        "n_requested": result.n if n_requested is None else n_requested, "n": result.n,
+        "rounded": n_requested is not None and n_requested != result.n,
+        "trials": result.trials, "seed": result.seed, "dtype": result.dtype,
+        "mean": moments.mean, "variance": moments.variance,
+        "variance_stderr": moments.variance_stderr,
+        "stderr": math.sqrt(moments.variance / result.trials) if result.trials > 1 else math.nan,
+        "exact": math.nan if exact is None else exact, "bias": bias, "mse": mse, "rmse": rmse,
+        "abs_exact": math.nan if abs_exact is None else abs_exact,
+        "normalised_rmse": rmse / abs_exact if abs_exact else math.nan,
+        "seconds": result.seconds, "seconds_per_trial": per_trial,
+        "efficiency": 1.0 / (mse * per_trial) if mse > 0 and per_trial > 0 else math.nan,
+        "kurtosis": moments.kurtosis, "max_share": moments.max_share,
+    }
+
+
+def admissible_ns(sampler, ns, dim: int) -> list[tuple[int, int]]:
+    """``(requested, used)`` pairs: each n rounded to the layout's nearest admissible count,
+    duplicates after rounding dropped (first kept), in increasing order of the used n.
+    """
+    seen, pairs = set(), []
+    for n in ns:
+        if isinstance(n, bool) or not isinstance(n, (int,)) and not float(n).is_integer():
+            raise StratbenchValueError(f"ns must be positive integers, got {n!r}")
+        n = int(n)
+        if n < 1:
+            raise StratbenchValueError(f"ns must be positive integers, got {n}")
+        used = sampler.round_n(n, dim)
+        if used not in seen:
+            seen.add(used)
+            pairs.append((n, used))
+    return sorted(pairs, key=lambda p: p[1])
+
+
+def sweep(
+    integrand,
+    sampler,
+    *,
+    dim: int,
+    ns,
+    trials: int,
+    seed: int = 0,
+    warp=None,
+    dtype: torch.dtype = torch.float64,
+    device: str | torch.device = "cpu",
+    memory_budget: int | str = DEFAULT_MEMORY_BUDGET,
+) -> pd.DataFrame:
+    """Run ``trials`` trials at each n in ``ns`` and tabulate variance, errors and cost.
+
+    A requested n the layout does not admit is rounded to the nearest admissible one (the row
+    says ``rounded``); each n gets its own stream (``derive_seed(seed, n)``), so the rows are
+    independent.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per n used, columns :data:`COLUMNS`.
+
+    Examples
+    --------
+    >>> import stratbench as sb
+    >>> df = sb.sweep("genz_gaussian", "jittered", dim=2, ns=[16, 64], trials=20, seed=0)
+    >>> list(df["n"])
+    [16, 64]
+    """
+    f, layout, density = resolve_cell(integrand, sampler, warp, dim)
+    rows = []
+    for requested, n in admissible_ns(layout, ns, dim):
+        result = run_trials(
+            f, layout, dim=dim, n=n, trials=trials, seed=derive_seed(seed, n), warp=density,
+            dtype=dtype, device=device, memory_budget=memory_budget,
+        )
+        rows.append(summarise(result, smoothness=f.smoothness, n_requested=requested))
+    return pd.DataFrame(rows, columns=COLUMNS)
