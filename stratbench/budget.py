@@ -8,7 +8,7 @@ from .errors import StratbenchTypeError, StratbenchValueError
 
 DEFAULT_MEMORY_BUDGET = 256 * 2**20
 #: working-set target (elements of the point tensor) for one block of trials: cache-sized
-BLOCK_ELEMENTS = 2**16
+BLOCK_ELEMENTS = 2**18
 #: temporaries per coordinate held while a block is evaluated (points, warped points, values)
 _COPIES = 4
 _UNITS = {"": 1, "b": 1, "k": 1e3, "kb": 1e3, "kib": 2**10, "m": 1e6, "mb": 1e6, "mib": 2**20,

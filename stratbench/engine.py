@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import torch
@@ -121,7 +122,10 @@ def run_trials(
     device : str or torch.device
         Where points are warped and evaluated (points are drawn on the CPU).
     memory_budget : int or str
-        Upper bound on the working set (bytes, or e.g. ``"256MiB"``).
+        Upper bound on the working set of one block of trials (bytes, or e.g. ``"256MiB"``).
+        Blocks are cache-sized and depend on ``(n, dim)`` only, unless the budget is smaller;
+        blocks run on ``torch.get_num_threads()`` worker threads, so the peak is that many
+        blocks.
 
     Returns
     -------
@@ -153,9 +157,7 @@ def run_trials(
     block = block_trials(n, dim, f.point_dim, itemsize, budget)
     device = torch.device(device)
 
-    estimates = torch.empty(trials, dtype=torch.float64)
-    start = time.perf_counter()
-    for first in range(0, trials, block):
+    def run_block(first: int) -> torch.Tensor:
         count = min(block, trials - first)
         generators = [trial_generator(seed, trial) for trial in range(first, first + count)]
         u = layout.sample_streams(n, dim, generators, dtype).to(device)
@@ -169,8 +171,17 @@ def run_trials(
                 f"u = {u[t, i].tolist()}, x = {x[t, i].tolist()}"
             )
         values = values.to(torch.float64).cpu()
-        for k in range(count):
-            estimates[first + k] = values[k].sum() / n
+        return torch.stack([row.sum() for row in values]) / n
+
+    starts = range(0, trials, block)
+    start = time.perf_counter()
+    workers = min(torch.get_num_threads(), len(starts))
+    if workers > 1:
+        with ThreadPoolExecutor(workers) as pool:
+            parts = list(pool.map(run_block, starts))
+    else:
+        parts = [run_block(first) for first in starts]
+    estimates = torch.cat(parts)
     seconds = time.perf_counter() - start
     return TrialResult(
         estimates=estimates, seconds=seconds, integrand=f.name, sampler=layout.name,

@@ -3,7 +3,10 @@
 Subclassing
 -----------
 Write ``_sample(n, dim, trials, generator)`` returning a float64 tensor of shape
-``(trials, n, dim)`` with values in [0, 1), drawn only from ``generator``. Override
+``(trials, n, dim)`` with values in [0, 1), drawn only from ``generator``; or, to vectorise
+over trials that each have their own generator, ``_sample_streams(n, dim, generators)``
+returning ``(len(generators), n, dim)`` (draw each set's randomness from its generator, then
+build all sets at once). Override
 ``admits(n, dim)`` (and ``nearest(n, dim)``) when only some n are possible, and ``strata(n, dim)``
 to declare the stratification property that the conformance suite checks. Register the class
 with ``@register("name")`` in ``stratbench/samplers/__init__.py``::
@@ -17,7 +20,7 @@ with ``@register("name")`` in ``stratbench/samplers/__init__.py``::
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
+from abc import ABC
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -174,13 +177,7 @@ class Sampler(ABC):
             raise StratbenchTypeError(
                 f"generator must be a torch.Generator, got {type(generator).__name__}"
             )
-        points = self._sample(n, dim, trials, generator)
-        if points.shape != (trials, n, dim):
-            raise RuntimeError(
-                f"{self.name}._sample returned shape {tuple(points.shape)}, "
-                f"expected {(trials, n, dim)}"
-            )
-        return open_unit_interval(points.to(device=device, dtype=dtype))
+        return self.sample_streams(n, dim, [generator] * trials, dtype).to(device)
 
     def sample_streams(
         self, n: int, dim: int, generators: list[torch.Generator], dtype: torch.dtype = torch.float64
@@ -192,7 +189,7 @@ class Sampler(ABC):
         randomness is a few words per set override :meth:`_sample_streams` to build all sets
         in one vectorised pass.
         """
-        points = self._sample_streams(n, dim, generators)
+        points = self._sample_streams(n, dim, list(generators))
         if points.shape != (len(generators), n, dim):
             raise RuntimeError(
                 f"{self.name}._sample_streams returned shape {tuple(points.shape)}, "
@@ -206,9 +203,14 @@ class Sampler(ABC):
             out[k] = self._sample(n, dim, 1, generator)[0]
         return out
 
-    @abstractmethod
     def _sample(self, n: int, dim: int, trials: int, generator: torch.Generator) -> torch.Tensor:
         """Float64 points of shape ``(trials, n, dim)`` in [0, 1), from ``generator`` only."""
+        return self._sample_streams(n, dim, [generator] * trials)
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls._sample is Sampler._sample and cls._sample_streams is Sampler._sample_streams:
+            raise TypeError(f"{cls.__name__} must define _sample or _sample_streams")
 
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))

@@ -1,4 +1,4 @@
-"""Shared construction: k uniform points in each cell of a product grid."""
+"""Shared construction: per-stream uniforms, and k uniform points in each cell of a grid."""
 
 from __future__ import annotations
 
@@ -7,27 +7,36 @@ import functools
 import torch
 
 
+def uniform_streams(generators: list[torch.Generator], *shape: int) -> torch.Tensor:
+    """float64 uniforms of shape ``(len(generators), *shape)``, row k from ``generators[k]``."""
+    out = torch.empty(len(generators), *shape, dtype=torch.float64)
+    for row, generator in zip(out, generators):
+        torch.rand(shape, generator=generator, dtype=torch.float64, out=row)
+    return out
+
+
 @functools.lru_cache(maxsize=64)
-def cell_corners(counts: tuple[int, ...]) -> torch.Tensor:
-    """Lower corners of every cell of the grid ``counts``, in cell units: shape (cells, dim)."""
-    axes = [torch.arange(c, dtype=torch.float64) for c in counts]
-    return torch.cartesian_prod(*axes).reshape(-1, len(counts))
-
-
-def jitter_cells(
-    counts: tuple[int, ...], per_cell: int, trials: int, generator: torch.Generator
-) -> torch.Tensor:
-    """``per_cell`` uniform points in each cell of the grid with ``counts[i]`` cells along axis i.
-
-    Returns
-    -------
-    torch.Tensor
-        Shape ``(trials, per_cell * prod(counts), len(counts))``, cell-major order, float64.
+def cell_corners(counts: tuple[int, ...], per_cell: int = 1) -> torch.Tensor:
+    """Lower corners of the grid ``counts`` in cell units, each repeated ``per_cell`` times:
+    shape ``(per_cell * cells, dim)``, cell-major order.
     """
-    corners = cell_corners(tuple(counts))
-    n = corners.shape[0] * per_cell
-    scale = torch.tensor(counts, dtype=torch.float64)
-    offsets = torch.rand(trials, n, len(counts), generator=generator, dtype=torch.float64)
-    if per_cell > 1:
-        corners = corners.repeat_interleave(per_cell, dim=0)
-    return offsets.add_(corners).div_(scale)
+    axes = [torch.arange(c, dtype=torch.float64) for c in counts]
+    corners = torch.cartesian_prod(*axes).reshape(-1, len(counts))
+    return corners.repeat_interleave(per_cell, dim=0) if per_cell > 1 else corners
+
+
+def jitter_cells(counts: tuple[int, ...], per_cell: int, generators: list[torch.Generator]) -> torch.Tensor:
+    """``per_cell`` uniform points in each cell of the grid with ``counts[i]`` cells on axis i,
+    one set per generator: float64 ``(len(generators), per_cell * prod(counts), len(counts))``.
+    """
+    corners = cell_corners(tuple(counts), per_cell)
+    offsets = uniform_streams(generators, corners.shape[0], len(counts))
+    return offsets.add_(corners).div_(torch.tensor(counts, dtype=torch.float64))
+
+
+def latin_rows(n: int, generators: list[torch.Generator]) -> torch.Tensor:
+    """A 1D Latin (jittered) set of n points per generator: float64 ``(len(generators), n, 1)``."""
+    from .permutations import permutation_streams
+
+    rows = permutation_streams(generators, 1, n)[:, 0].unsqueeze(-1)
+    return uniform_streams(generators, n, 1).add_(rows).div_(n)

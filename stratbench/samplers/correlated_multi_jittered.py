@@ -1,15 +1,17 @@
-"""Correlated multi-jittered sampling (Kensler 2013), hash-based, for any n."""
+"""Correlated multi-jittered sampling (Kensler 2013), for any n."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
 
 from .base import Sampler
+from .cells import latin_rows, uniform_streams
 from .multi_jittered import pair_strata
-from .pairs import dimension_blocks
-from .permutations import MASK32, kensler_permute, kensler_randfloat, random_words
+from .pairs import compose_blocks, dimension_blocks
+from .permutations import MASK32, kensler_permute, random_words
 
 
 def kensler_grid(n: int, aspect: float = 1.0) -> tuple[int, int]:
@@ -18,15 +20,22 @@ def kensler_grid(n: int, aspect: float = 1.0) -> tuple[int, int]:
     return m, (n + m - 1) // m
 
 
-def cmj_points(n: int, pattern: torch.Tensor, aspect: float = 1.0) -> torch.Tensor:
-    """Kensler's ``cmj(s, N, p)`` for s = 0..n-1 and one pattern per row of ``pattern``.
+def cmj_points(n: int, pattern: torch.Tensor, jitter: torch.Tensor, aspect: float = 1.0) -> torch.Tensor:
+    """Kensler's ``cmj(s, N, p)`` point set for s = 0..n-1, one set per pattern word.
+
+    Column permutation ``sx`` and row permutation ``sy`` are Kensler's hashed permutations
+    selected by the pattern; every row of cells shares ``sx`` and every column shares ``sy``
+    (the correlation). The final shuffle of the sample index only orders the set, so it is
+    left to the caller (:func:`stratbench.samplers.pairs.compose_blocks`).
 
     Parameters
     ----------
     n : int
         Points per set.
     pattern : torch.Tensor
-        int64 32-bit pattern words, shape ``(sets,)``; each selects one randomisation.
+        int64 32-bit pattern words, shape ``(sets,)``.
+    jitter : torch.Tensor
+        float64 uniforms ``(sets, n, 2)``: the position inside each sub-cell.
 
     Returns
     -------
@@ -35,33 +44,36 @@ def cmj_points(n: int, pattern: torch.Tensor, aspect: float = 1.0) -> torch.Tens
     """
     m, q = kensler_grid(n, aspect)
     p = pattern.view(-1, 1)
-    s = kensler_permute(torch.arange(n, dtype=torch.int64).view(1, -1), n, (p * 0x51633E2D) & MASK32)
-    sx = kensler_permute(s % m, m, (p * 0xA511E9B3) & MASK32)
-    sy = kensler_permute(s // m, q, (p * 0x63D83595) & MASK32)
-    jx = kensler_randfloat(s, (p * 0xA399D265) & MASK32)
-    jy = kensler_randfloat(s, (p * 0x711AD6A5) & MASK32)
-    x = ((s % m) + (sy + jx) / q) / m
-    y = ((s // m) + (sx + jy) / m) / q
-    return torch.stack([x, y], dim=-1)
+    sx = kensler_permute(torch.arange(m).view(1, -1), m, (p * 0xA511E9B3) & MASK32)
+    sy = kensler_permute(torch.arange(q).view(1, -1), q, (p * 0x63D83595) & MASK32)
+    column_start, row_start, column, row = _cell_starts(n, m)
+    jitter[..., 0].add_(sy.to(torch.float64)[:, row])
+    jitter[..., 1].add_(sx.to(torch.float64)[:, column])
+    jitter[..., 0] = torch.add(column_start, jitter[..., 0], alpha=1.0 / (q * m))
+    jitter[..., 1] = torch.add(row_start, jitter[..., 1], alpha=1.0 / (m * q))
+    return jitter
 
 
-def latin_points(n: int, pattern: torch.Tensor) -> torch.Tensor:
-    """A 1D Latin (jittered) set from Kensler's permutation: float64 ``(sets, n, 1)``."""
-    p = pattern.view(-1, 1)
-    s = torch.arange(n, dtype=torch.int64).view(1, -1)
-    rows = kensler_permute(s, n, (p * 0x68BC21EB) & MASK32)
-    jitter = kensler_randfloat(s, (p * 0x02E5BE93) & MASK32)
-    return ((rows + jitter) / n).unsqueeze(-1)
+@functools.lru_cache(maxsize=32)
+def _cell_starts(n: int, m: int):
+    """Cell-corner coordinates (column/m, row/q) and the column and row index of s = 0..n-1."""
+    q = (n + m - 1) // m
+    s = torch.arange(n)
+    column, row = s % m, s // m
+    return column.to(torch.float64) / m, row.to(torch.float64) / q, column, row
 
 
 class CorrelatedMultiJittered(Sampler):
     """Correlated multi-jittered (Kensler 2013): one shared row and column permutation; any n.
 
-    Every trial and every dimension pair draws its own 32-bit pattern word from the generator,
-    so randomisations are independent; within a pair, Kensler's final permutation of the
-    sample index (``p * 0x51633e2d``) shuffles the order, which also decorrelates pairs. For
-    n = m * q (m = floor(sqrt(n * aspect))) the set fills every cell and every Latin row; other
-    n leave the last row partly filled (Kensler's construction for arbitrary N).
+    Every trial and every dimension pair draws its own 32-bit pattern word from its generator
+    (never the trial index), which selects Kensler's hashed permutations, so randomisations
+    are independent; the jitter inside each sub-cell comes from the generator too. For
+    dim > 2 the layout is applied to dimension pairs, each pair after the first shuffled by an
+    independent permutation (the role of Kensler's ``permute(s, N, p * 0x51633e2d)``), with a
+    1D Latin set for an odd last dimension. For n = m * q (m = floor(sqrt(n * aspect))) every
+    cell and every Latin row holds one point; other n leave the last row partly filled
+    (Kensler's construction for arbitrary N).
 
     Parameters
     ----------
@@ -77,15 +89,15 @@ class CorrelatedMultiJittered(Sampler):
 
     def strata(self, n, dim):
         m, q = kensler_grid(n, self.aspect)
-        if m * q != n:
-            return [s for dims in dimension_blocks(dim) if len(dims) == 1 for s in pair_strata(dims, n, m, q)]
-        return [s for dims in dimension_blocks(dim) for s in pair_strata(dims, n, m, q)]
+        full = m * q == n
+        return [s for dims in dimension_blocks(dim) if full or len(dims) == 1
+                for s in pair_strata(dims, n, m, q)]
 
-    def _sample(self, n, dim, trials, generator):
-        blocks = dimension_blocks(dim)
-        patterns = random_words((len(blocks), trials), generator)
-        parts = [
-            cmj_points(n, patterns[b], self.aspect) if len(dims) == 2 else latin_points(n, patterns[b])
-            for b, dims in enumerate(blocks)
-        ]
-        return torch.cat(parts, dim=-1)
+    def _sample_streams(self, n, dim, generators):
+        return compose_blocks(n, dim, generators, self._block)
+
+    def _block(self, n, width, generators):
+        if width == 1:
+            return latin_rows(n, generators)
+        pattern = torch.cat([random_words((1,), g) for g in generators])
+        return cmj_points(n, pattern, uniform_streams(generators, n, 2), self.aspect)

@@ -47,6 +47,6 @@ class Grid(Sampler):
         cells = self._cells(dim)
         return [Stratification(tuple(range(dim)), (self.strata_per_axis,) * dim, n // cells)]
 
-    def _sample(self, n, dim, trials, generator):
+    def _sample_streams(self, n, dim, generators):
         per_cell = n // self._cells(dim)
-        return jitter_cells((self.strata_per_axis,) * dim, per_cell, trials, generator)
+        return jitter_cells((self.strata_per_axis,) * dim, per_cell, generators)

@@ -75,5 +75,5 @@ class Jittered(Sampler):
         counts = self.cells(n, dim)
         return [Stratification(tuple(range(dim)), counts, self.per_stratum)]
 
-    def _sample(self, n, dim, trials, generator):
-        return jitter_cells(self.cells(n, dim), self.per_stratum, trials, generator)
+    def _sample_streams(self, n, dim, generators):
+        return jitter_cells(self.cells(n, dim), self.per_stratum, generators)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import torch
 
 from .base import Sampler, Stratification
-from .permutations import random_permutations
+from .cells import uniform_streams
+from .permutations import permutation_streams
 
 
 class LatinHypercube(Sampler):
@@ -23,10 +24,8 @@ class LatinHypercube(Sampler):
     def strata(self, n, dim):
         return [Stratification((d,), (n,), 1) for d in range(dim)]
 
-    def _sample(self, n, dim, trials, generator):
-        rows = random_permutations(trials * dim, n, generator).view(trials, dim, n)
+    def _sample_streams(self, n, dim, generators):
+        rows = permutation_streams(generators, dim, n).transpose(1, 2)
         if self.centered:
-            jitter = torch.full((trials, n, dim), 0.5, dtype=torch.float64)
-        else:
-            jitter = torch.rand(trials, n, dim, generator=generator, dtype=torch.float64)
-        return jitter.add_(rows.transpose(1, 2)).div_(n)
+            return rows.to(torch.float64).add_(0.5).div_(n)
+        return uniform_streams(generators, n, dim).add_(rows).div_(n)

@@ -8,7 +8,8 @@ import torch
 
 from .base import Sampler, Stratification
 from .pairs import compose_blocks, dimension_blocks
-from .permutations import random_permutations
+from .cells import latin_rows, uniform_streams
+from .permutations import permutation_streams
 
 
 def grid_shape(n: int) -> tuple[int, int]:
@@ -42,23 +43,22 @@ class MultiJittered(Sampler):
         m, q = grid_shape(n)
         return [s for dims in dimension_blocks(dim) for s in pair_strata(dims, n, m, q)]
 
-    def _sample(self, n, dim, trials, generator):
-        return compose_blocks(n, dim, trials, generator, self._block)
+    def _sample_streams(self, n, dim, generators):
+        return compose_blocks(n, dim, generators, self._block)
 
     @staticmethod
-    def _block(n, width, trials, generator):
+    def _block(n, width, generators):
         if width == 1:
-            rows = random_permutations(trials, n, generator).to(torch.float64)
-            jitter = torch.rand(trials, n, generator=generator, dtype=torch.float64)
-            return ((rows + jitter) / n).unsqueeze(-1)
+            return latin_rows(n, generators)
         m, q = grid_shape(n)
+        sets = len(generators)
         column = torch.arange(m, dtype=torch.float64).view(1, 1, m)
         row = torch.arange(q, dtype=torch.float64).view(1, q, 1)
         # x: within column i, the q sub-rows are a random permutation over the rows j
-        x_sub = random_permutations(trials * m, q, generator).view(trials, m, q).transpose(1, 2)
+        x_sub = permutation_streams(generators, m, q).transpose(1, 2)
         # y: within row j, the m sub-columns are a random permutation over the columns i
-        y_sub = random_permutations(trials * q, m, generator).view(trials, q, m)
-        jitter = torch.rand(trials, 2, q, m, generator=generator, dtype=torch.float64)
+        y_sub = permutation_streams(generators, q, m)
+        jitter = uniform_streams(generators, 2, q, m)
         x = (column + (x_sub + jitter[:, 0]) / q) / m
         y = (row + (y_sub + jitter[:, 1]) / m) / q
-        return torch.stack([x, y], dim=-1).reshape(trials, n, 2)
+        return torch.stack([x, y], dim=-1).reshape(sets, n, 2)

@@ -61,8 +61,8 @@ class Padded(Sampler):
             for dims in dimension_blocks(dim, self.block_size)
         ]
 
-    def _sample(self, n, dim, trials, generator):
-        def block(n, width, trials, generator):
-            return jitter_cells(self._cells(n, width), self.per_stratum, trials, generator)
+    def _sample_streams(self, n, dim, generators):
+        def block(n, width, generators):
+            return jitter_cells(self._cells(n, width), self.per_stratum, generators)
 
-        return compose_blocks(n, dim, trials, generator, block, self.block_size)
+        return compose_blocks(n, dim, generators, block, self.block_size)

@@ -1,4 +1,4 @@
-"""Composing 2D layouts into higher dimensions: dimension pairs with shuffled sample order."""
+"""Composing low-dimensional layouts into higher dimensions: blocks with shuffled order."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ from collections.abc import Callable
 
 import torch
 
-from .permutations import random_permutations
+from .permutations import permutation_streams
 
-Block = Callable[[int, int, int, torch.Generator], torch.Tensor]
+#: ``make_block(n, width, generators)`` -> float64 ``(len(generators), n, width)``
+Block = Callable[[int, int, list], torch.Tensor]
 
 
 def dimension_blocks(dim: int, block: int = 2) -> list[tuple[int, ...]]:
@@ -16,18 +17,16 @@ def dimension_blocks(dim: int, block: int = 2) -> list[tuple[int, ...]]:
     return [tuple(range(s, min(s + block, dim))) for s in range(0, dim, block)]
 
 
-def compose_blocks(
-    n: int, dim: int, trials: int, generator: torch.Generator, make_block: Block, block: int = 2
-) -> torch.Tensor:
-    """Fill ``(trials, n, dim)`` block by block; ``make_block(n, width, trials, generator)``
-    gives one block's points. Every block after the first has its sample order shuffled
-    independently per trial, so that blocks are decorrelated (pbrt-v4's padding).
+def compose_blocks(n: int, dim: int, generators: list, make_block: Block, block: int = 2) -> torch.Tensor:
+    """Fill ``(len(generators), n, dim)`` block by block from ``make_block``. Every block after
+    the first has its sample order shuffled by an independent permutation per set, which
+    decorrelates the blocks (pbrt-v4's padding).
     """
-    out = torch.empty(trials, n, dim, dtype=torch.float64)
+    out = torch.empty(len(generators), n, dim, dtype=torch.float64)
     for index, dims in enumerate(dimension_blocks(dim, block)):
-        points = make_block(n, len(dims), trials, generator)
+        points = make_block(n, len(dims), generators)
         if index > 0:
-            order = random_permutations(trials, n, generator)
+            order = permutation_streams(generators, 1, n)[:, 0]
             points = torch.gather(points, 1, order.unsqueeze(-1).expand(-1, -1, len(dims)))
         out[:, :, dims[0] : dims[-1] + 1] = points
     return out

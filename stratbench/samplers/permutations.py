@@ -7,15 +7,25 @@ import torch
 MASK32 = 0xFFFFFFFF
 
 
-def random_permutations(rows: int, length: int, generator: torch.Generator) -> torch.Tensor:
-    """``rows`` independent uniform permutations of ``range(length)``: int64 ``(rows, length)``.
+#: rows at most this long are permuted by sorting random keys in one batched call; longer
+#: rows take one ``torch.randperm`` each (about one random number per element, while sorting
+#: costs several per element once rows are long)
+SORT_BELOW = 256
 
-    One ``torch.randperm`` per row costs about one random number per element (an argsort of
-    random keys costs several).
+
+def permutation_streams(generators: list[torch.Generator], rows: int, length: int) -> torch.Tensor:
+    """``rows`` uniform permutations of ``range(length)`` per generator:
+    int64 ``(len(generators), rows, length)``, block k drawn from ``generators[k]`` only.
     """
-    out = torch.empty(rows, length, dtype=torch.int64)
-    for row in range(rows):
-        torch.randperm(length, generator=generator, out=out[row])
+    if length <= SORT_BELOW:
+        keys = torch.empty(len(generators), rows, length, dtype=torch.float64)
+        for block, generator in zip(keys, generators):
+            torch.rand(rows, length, generator=generator, dtype=torch.float64, out=block)
+        return keys.argsort(dim=-1)
+    out = torch.empty(len(generators), rows, length, dtype=torch.int64)
+    for block, generator in zip(out, generators):
+        for row in block:
+            torch.randperm(length, generator=generator, out=row)
     return out
 
 
@@ -32,59 +42,27 @@ def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor) -> torc
     """Kensler's ``permute(i, l, p)``: element ``i`` of the permutation of ``range(length)``
     selected by ``pattern`` (Kensler 2013, "Correlated Multi-Jittered Sampling", listing 3).
 
-    Cycle-walking over the next power of two, vectorised: entries that land outside
-    ``range(length)`` take another round until all are inside. ``i`` and ``pattern``
-    broadcast; both are int64 holding 32-bit words.
+    Cycle-walking over the next power of two, vectorised: every round hashes all entries and
+    keeps the new value only where the previous one lay outside ``range(length)``. ``i`` and
+    ``pattern`` broadcast; both are int64 holding 32-bit words.
     """
     w = length - 1
     for shift in (1, 2, 4, 8, 16):
         w |= w >> shift
-    i, pattern = torch.broadcast_tensors(i & MASK32, pattern & MASK32)
-    i = i.clone()
-    todo = torch.ones_like(i, dtype=torch.bool)
-    p = pattern
-    while True:
-        x = i[todo] if not todo.all() else i
-        q = p[todo] if not todo.all() else p
-        x = x ^ q
-        x = _mul32(x, 0xE170893D)
-        x = x ^ (q >> 16)
-        x = x ^ ((x & w) >> 4)
-        x = x ^ (q >> 8)
-        x = _mul32(x, 0x0929EB3F)
-        x = x ^ (q >> 23)
-        x = x ^ ((x & w) >> 1)
-        x = _mul32(x, 1 | (q >> 27))
+    i, p = torch.broadcast_tensors(i & MASK32, pattern & MASK32)
+    p16, p8, p23, p27 = p >> 16, p >> 8, p >> 23, 1 | (p >> 27)
+    todo = None
+    while todo is None or bool(todo.any()):
+        x = _mul32(i ^ p, 0xE170893D) ^ p16
+        x = x ^ ((x & w) >> 4) ^ p8
+        x = _mul32(x, 0x0929EB3F) ^ p23
+        x = _mul32(x ^ ((x & w) >> 1), p27)
         x = _mul32(x, 0x6935FA69)
-        x = x ^ ((x & w) >> 11)
-        x = _mul32(x, 0x74DCB303)
-        x = x ^ ((x & w) >> 2)
-        x = _mul32(x, 0x9E501CC3)
-        x = x ^ ((x & w) >> 2)
-        x = _mul32(x, 0xC860A3DF)
+        x = _mul32(x ^ ((x & w) >> 11), 0x74DCB303)
+        x = _mul32(x ^ ((x & w) >> 2), 0x9E501CC3)
+        x = _mul32(x ^ ((x & w) >> 2), 0xC860A3DF)
         x = x & w
         x = x ^ (x >> 5)
-        if todo.all():
-            i = x
-        else:
-            i[todo] = x
+        i = x if todo is None else torch.where(todo, x, i)
         todo = i >= length
-        if not todo.any():
-            break
-    return (i + pattern) % length
-
-
-def kensler_randfloat(i: torch.Tensor, pattern: torch.Tensor) -> torch.Tensor:
-    """Kensler's ``randfloat(i, p)``: a hashed uniform in [0, 1) per ``(i, p)``, float64."""
-    i, pattern = torch.broadcast_tensors(i & MASK32, pattern & MASK32)
-    x = i ^ pattern
-    x = x ^ (x >> 17)
-    x = x ^ (x >> 10)
-    x = _mul32(x, 0xB36534E5)
-    x = x ^ (x >> 12)
-    x = x ^ (x >> 21)
-    x = _mul32(x, 0x93FC4795)
-    x = x ^ 0xDF6E307F
-    x = x ^ (x >> 17)
-    x = _mul32(x, 1 | (pattern >> 18))
-    return x.to(torch.float64) * (1.0 / 4294967808.0)
+    return (i + p) % length

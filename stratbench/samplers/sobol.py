@@ -31,9 +31,13 @@ def _words(bits: torch.Tensor) -> torch.Tensor:
     return (bits.to(torch.int64) * weights).sum(-1)
 
 
-def linear_matrix_scramble(
-    directions: torch.Tensor, trials: int, generator: torch.Generator
-) -> torch.Tensor:
+def random_lower_triangular(dim: int, generator: torch.Generator) -> torch.Tensor:
+    """``dim`` random unit lower-triangular BITS x BITS matrices over GF(2): int64."""
+    lower = torch.randint(0, 2, (dim, BITS, BITS), generator=generator, dtype=torch.int64)
+    return lower.tril(-1) + torch.eye(BITS, dtype=torch.int64)
+
+
+def linear_matrix_scramble(directions: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
     """Matoušek's linear matrix scramble of direction numbers, one per trial and dimension.
 
     Each output digit r is digit r XOR a random combination of the more significant digits
@@ -43,15 +47,14 @@ def linear_matrix_scramble(
     ----------
     directions : torch.Tensor
         int64 ``(dim, m)``.
+    lower : torch.Tensor
+        int64 ``(sets, dim, BITS, BITS)`` from :func:`random_lower_triangular`.
 
     Returns
     -------
     torch.Tensor
-        int64 ``(trials, dim, m)``.
+        int64 ``(sets, dim, m)``.
     """
-    dim, _ = directions.shape
-    lower = torch.randint(0, 2, (trials, dim, BITS, BITS), generator=generator, dtype=torch.int64)
-    lower = lower.tril(-1) + torch.eye(BITS, dtype=torch.int64)
     digits = _bits(directions).unsqueeze(0)  # (1, dim, m, BITS)
     mixed = torch.matmul(digits, lower.transpose(-1, -2).to(torch.float64)).remainder_(2)
     return _words(mixed)
@@ -94,16 +97,22 @@ class Sobol(Sampler):
             return [Stratification((0,), (n,), 1)]
         return [Stratification((0, 1), (2**a, 2 ** (m - a)), 1) for a in range(m + 1)]
 
-    def _sample(self, n, dim, trials, generator):
+    def _sample_streams(self, n, dim, generators):
         m = n.bit_length() - 1
+        sets = len(generators)
         directions = direction_numbers(dim)[:, :m]
-        if self.scramble == "lms" and m:
-            scrambled = linear_matrix_scramble(directions, trials, generator)
+        lowers, shifts = [], []
+        fill = torch.empty(sets, n, dim, dtype=torch.float64)
+        for generator, row in zip(generators, fill):
+            if self.scramble == "lms":
+                lowers.append(random_lower_triangular(dim, generator))
+            shifts.append(torch.randint(0, 2**BITS, (1, dim), generator=generator, dtype=torch.int64))
+            torch.rand(n, dim, generator=generator, dtype=torch.float64, out=row)
+        if lowers and m:
+            scrambled = linear_matrix_scramble(directions, torch.stack(lowers))
         else:
-            scrambled = directions.unsqueeze(0).expand(trials, dim, m)
-        shift = torch.randint(0, 2**BITS, (trials, 1, dim), generator=generator, dtype=torch.int64)
-        words = shift
+            scrambled = directions.unsqueeze(0).expand(sets, dim, m)
+        words = torch.stack(shifts)
         for j in range(m):
             words = torch.cat([words, words ^ scrambled[:, :, j].unsqueeze(1)], dim=1)
-        fill = torch.rand(trials, n, dim, generator=generator, dtype=torch.float64)
         return fill.add_(words.to(torch.float64)).mul_(2.0**-BITS)

@@ -1,0 +1,153 @@
+"""The project's own convergence checks: every row of THEORY.md's table, measured.
+
+Each :class:`SlopeCase` is one sweep and one fit; the test suite asserts them (at a 1e-4
+false-alarm rate each) and ``python -m stratbench.selfcheck [OUT.md]`` prints the table of
+fitted slope +- CI against expected, with the wall time.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import pandas as pd
+
+from . import integrands as _integrands
+from . import samplers as _samplers
+from . import warps as _warps
+from .analysis import expected_slope, halving_factor, verdict
+from .testing import DEFAULT_CONFIDENCE, measure_convergence
+
+
+@dataclass(frozen=True)
+class SlopeCase:
+    """One convergence check: a layout on an integrand, and the slope it must show.
+
+    ``expected`` None takes :func:`stratbench.expected_slope`; ``bound`` instead asks for a
+    slope interval entirely below the bound (steeper).
+    """
+
+    label: str
+    sampler: str
+    integrand: str
+    dim: int
+    ns: tuple[int, ...]
+    trials: int = 200
+    integrand_params: dict = field(default_factory=dict)
+    sampler_params: dict = field(default_factory=dict)
+    warp: str | None = None
+    warp_params: dict = field(default_factory=dict)
+    expected: float | None = None
+    bound: float | None = None
+    window: str = "all"
+    seed: int = 2026
+
+    def build(self):
+        """The integrand, layout and warp objects of the case."""
+        f = _integrands.get(self.integrand, dim=self.dim, **self.integrand_params)
+        layout = _samplers.get(self.sampler, **self.sampler_params)
+        warp = None if self.warp is None else _warps.get(self.warp, **self.warp_params)
+        return f, layout, warp
+
+    def target(self, f, layout) -> float | None:
+        if self.bound is not None or self.expected is not None:
+            return self.expected
+        return expected_slope(layout.name, f.smoothness, self.dim,
+                              additive=getattr(f, "additive", False),
+                              block_size=getattr(layout, "block_size", 2))
+
+
+def _powers(dim: int, ms) -> tuple[int, ...]:
+    return tuple(m**dim for m in ms)
+
+
+JITTER_MS = {1: (16, 64, 256, 1024, 4096), 2: (4, 8, 16, 32, 64), 3: (3, 5, 8, 12, 16),
+             4: (2, 3, 5, 8, 12), 5: (2, 3, 4, 6, 8), 6: (2, 3, 4, 5, 6)}
+POW2 = (16, 64, 256, 1024, 4096)
+SQUARES = _powers(2, (4, 8, 16, 32, 64))
+
+CASES: list[SlopeCase] = [
+    *[SlopeCase(f"jittered smooth d={d}", "jittered", "product_exp", d, _powers(d, JITTER_MS[d]))
+      for d in range(1, 7)],
+    *[SlopeCase(f"jittered discontinuous d={d}", "jittered", "ball", d, _powers(d, JITTER_MS[d]),
+                integrand_params={"radius": 0.45}) for d in range(1, 7)],
+    *[SlopeCase(f"independent d={d}", "independent", "product_exp", d, POW2) for d in range(1, 7)],
+    SlopeCase("grid M=4 d=2 (fixed strata)", "grid", "product_exp", 2, (16, 64, 256, 1024, 4096),
+              sampler_params={"strata": 4}),
+    SlopeCase("latin_hypercube additive d=4", "latin_hypercube", "sum_exp", 4, POW2),
+    SlopeCase("latin_hypercube sum_squared d=4", "latin_hypercube", "sum_squared", 4, POW2),
+    SlopeCase("multi_jittered smooth d=2", "multi_jittered", "product_exp", 2, SQUARES),
+    SlopeCase("multi_jittered discontinuous d=2", "multi_jittered", "ball", 2, SQUARES,
+              integrand_params={"radius": 0.45}),
+    SlopeCase("correlated_multi_jittered smooth d=2", "correlated_multi_jittered", "product_exp", 2,
+              SQUARES),
+    SlopeCase("correlated_multi_jittered discontinuous d=2", "correlated_multi_jittered", "ball",
+              2, SQUARES, integrand_params={"radius": 0.45}),
+    SlopeCase("sobol smooth d=2 (n = 2^m)", "sobol", "product_exp", 2,
+              tuple(2**m for m in range(6, 14)), bound=-2.5),
+    SlopeCase("padded non-separable d=4", "padded", "product_exp", 4, _powers(2, (8, 16, 32, 64, 128))),
+    SlopeCase("padded additive across blocks d=4", "padded", "sum_exp", 4, SQUARES),
+    SlopeCase("jittered + truncated_normal warp d=2", "jittered", "genz_gaussian", 2, SQUARES,
+              integrand_params={"a": 3.0, "u": 0.5}, warp="truncated_normal",
+              warp_params={"mean": 0.5, "std": 0.3}),
+    SlopeCase("jittered + power warp d=3", "jittered", "product_exp", 3, _powers(3, JITTER_MS[3]),
+              warp="power", warp_params={"alpha": 0.3}),
+]
+
+
+def measure(case: SlopeCase, confidence: float = DEFAULT_CONFIDENCE) -> dict:
+    """Run one case: its fit, target and verdict as a table row (plus the sweep table)."""
+    f, layout, warp = case.build()
+    start = time.perf_counter()
+    fit, table, _, _, _ = measure_convergence(
+        f, layout, dim=case.dim, ns=case.ns, trials=case.trials, seed=case.seed, warp=warp,
+        confidence=confidence, window=case.window,
+    )
+    target = case.target(f, layout)
+    if case.bound is not None:
+        passed = fit.ci_high < case.bound
+        outcome = f"CI below {case.bound}" if passed else f"CI not below {case.bound}"
+    else:
+        outcome = verdict(fit, target)
+        passed = outcome == "consistent"
+    return {
+        "case": case.label, "slope": fit.slope, "ci_low": fit.ci_low, "ci_high": fit.ci_high,
+        "expected": target if case.bound is None else case.bound, "verdict": outcome,
+        "passed": passed, "n_min": fit.n_min, "n_max": fit.n_max,
+        "halving_fitted": halving_factor(fit.slope),
+        "halving_expected": halving_factor(target) if target is not None else None,
+        "seconds": time.perf_counter() - start, "fit": fit, "table": table,
+    }
+
+
+def markdown(rows: list[dict], seconds: float) -> str:
+    """The self-check table as markdown."""
+    lines = ["| case | fitted slope | 99.99% CI | expected | verdict | N range | halving fitted / theory |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        hf = f"{r['halving_fitted']:.3f}" if r["halving_fitted"] else "-"
+        he = f"{r['halving_expected']:.2f}" if r["halving_expected"] else "-"
+        lines.append(
+            f"| {r['case']} | {r['slope']:.3f} | [{r['ci_low']:.3f}, {r['ci_high']:.3f}] | "
+            f"{r['expected']:.3f} | {r['verdict']} | {r['n_min']}..{r['n_max']} | {hf} / {he} |"
+        )
+    lines.append(f"\nWall time of all {len(rows)} cases: {seconds:.1f} s.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    start = time.perf_counter()
+    rows = [measure(case) for case in CASES]
+    text = markdown(rows, time.perf_counter() - start)
+    if argv:
+        with open(argv[0], "w") as handle:
+            handle.write(text)
+    print(text)
+    frame = pd.DataFrame([{k: v for k, v in r.items() if k not in ("fit", "table")} for r in rows])
+    return 0 if bool(frame["passed"].all()) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,130 @@
+"""pytest assertions on convergence slopes, for a user's own samplers and integrands.
+
+>>> from stratbench.testing import assert_convergence
+>>> fit = assert_convergence(lambda x: x.exp().prod(-1), "jittered", dim=2,
+...                          ns=[16, 64, 256, 1024], trials=100, expected=-2.0)
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+import torch
+
+from .analysis import ConvergenceFit, expected_slope, fit_convergence, sweep, verdict
+from .engine import resolve_cell
+
+#: default confidence of the slope interval: a 1e-4 two-sided false-alarm rate per assertion
+DEFAULT_CONFIDENCE = 1 - 1e-4
+
+
+class ConvergenceAssertionError(AssertionError):
+    """A fitted slope whose interval excludes the expected one; carries ``fit`` and ``table``."""
+
+    def __init__(self, message: str, fit: ConvergenceFit, table: pd.DataFrame):
+        super().__init__(message)
+        self.fit = fit
+        self.table = table
+
+
+def _describe(label: str, fit: ConvergenceFit, expected: float, table: pd.DataFrame) -> str:
+    rows = table[["n", "variance", "variance_stderr", "seconds"]].to_string(index=False)
+    return (
+        f"{label}: fitted slope {fit.slope:.4f} +- {fit.stderr:.4f}, "
+        f"{100 * fit.confidence:.4g}% CI [{fit.ci_low:.4f}, {fit.ci_high:.4f}] over "
+        f"n = {fit.n_min}..{fit.n_max}; expected {expected:.4f} ({verdict(fit, expected)})\n{rows}"
+    )
+
+
+def measure_convergence(
+    integrand, sampler, *, dim, ns, trials, seed=0, warp=None, dtype=torch.float64,
+    confidence=DEFAULT_CONFIDENCE, window="all",
+):
+    """Sweep and fit: returns ``(fit, table, f, layout, label)`` for the assertions below."""
+    f, layout, density = resolve_cell(integrand, sampler, warp, dim)
+    table = sweep(f, layout, dim=dim, ns=ns, trials=trials, seed=seed, warp=density, dtype=dtype)
+    fit = fit_convergence(table["n"], table["variance"], table["variance_stderr"],
+                          confidence=confidence, window=window)
+    label = f"{layout.name} on {f.name} (dim {dim}, warp {density.name})"
+    return fit, table, f, layout, label
+
+
+def assert_convergence(
+    integrand,
+    sampler,
+    *,
+    dim: int,
+    ns,
+    trials: int,
+    expected: float | None = None,
+    confidence: float = DEFAULT_CONFIDENCE,
+    seed: int = 0,
+    warp=None,
+    additive: bool | None = None,
+    allow_faster: bool = False,
+    window: str = "all",
+    dtype: torch.dtype = torch.float64,
+) -> ConvergenceFit:
+    """Fit the variance slope of ``sampler`` on ``integrand`` and fail unless it matches.
+
+    Parameters
+    ----------
+    integrand : str, Integrand or callable
+        As for :func:`stratbench.run_trials`; a plain callable is treated as smooth unless
+        ``expected`` is given.
+    sampler : str or Sampler
+        A registered layout or the user's own :class:`stratbench.samplers.Sampler` subclass.
+    dim, ns, trials, seed, warp, dtype
+        As for :func:`stratbench.sweep`.
+    expected : float, optional
+        The slope to test; default :func:`stratbench.expected_slope` for the layout and the
+        integrand's smoothness (an error if the theory has none).
+    confidence : float
+        Two-sided confidence of the interval; the false-alarm rate is ``1 - confidence``.
+    additive : bool, optional
+        Passed to ``expected_slope``; default the integrand's ``additive`` attribute.
+    allow_faster : bool
+        Also pass when the whole interval is steeper than ``expected`` (a layout may beat
+        its row of the theory, as scrambled Sobol' does in 1D).
+    window : {"all", "asymptotic"}
+        Fit every n, or drop the pre-asymptotic small n (see ``fit_power_law``).
+
+    Returns
+    -------
+    ConvergenceFit
+        The fit, when the assertion holds.
+
+    Raises
+    ------
+    ConvergenceAssertionError
+        With the fitted slope, its interval, the expectation and the table of variances.
+    """
+    if expected is None:
+        f, layout, _ = resolve_cell(integrand, sampler, warp, dim)
+        is_additive = getattr(f, "additive", False) if additive is None else additive
+        expected = expected_slope(layout.name, f.smoothness, dim, additive=is_additive,
+                                  block_size=getattr(layout, "block_size", 2))
+        if expected is None:
+            raise ValueError(
+                f"no theoretical slope for layout {layout.name} on a {f.smoothness} integrand in "
+                f"dim {dim}; pass expected="
+            )
+    fit, table, _, _, label = measure_convergence(
+        integrand, sampler, dim=dim, ns=ns, trials=trials, seed=seed, warp=warp, dtype=dtype,
+        confidence=confidence, window=window,
+    )
+    outcome = verdict(fit, expected)
+    if outcome == "consistent" or (allow_faster and outcome == "faster"):
+        return fit
+    raise ConvergenceAssertionError(_describe(label, fit, expected, table), fit, table)
+
+
+def assert_slope_below(integrand, sampler, *, bound: float, **options) -> ConvergenceFit:
+    """Fail unless the whole slope interval lies below (is steeper than) ``bound``.
+
+    Takes the options of :func:`assert_convergence` except ``expected``.
+    """
+    fit, table, _, _, label = measure_convergence(integrand, sampler, **options)
+    if fit.ci_high < bound:
+        return fit
+    message = _describe(label, fit, bound, table).replace("expected", "required below")
+    raise ConvergenceAssertionError(message, fit, table)

@@ -1,0 +1,113 @@
+"""The batch engine: unbiasedness, reproducibility, budgets, callables and failures."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+import stratbench as sb
+from stratbench.budget import block_trials, parse_bytes, trial_bytes
+from stratbench.errors import InadmissibleSampleCount, NonFiniteValueError
+from stats_tolerance import Z
+
+
+def product_exp(x):
+    return torch.exp(x).prod(-1)
+
+
+@pytest.mark.parametrize("name", sb.samplers.names())
+def test_every_layout_is_unbiased(name):
+    """|mean - I| <= Z * stderr over independent trials (two-sided false alarm 1e-5)."""
+    dim = 3
+    n = sb.samplers.get(name).round_n(64, dim)
+    res = sb.run_trials(product_exp, name, dim=dim, n=n, trials=400, seed=3)
+    exact = (math.e - 1) ** dim
+    stderr = math.sqrt(res.variance / res.trials)
+    assert abs(res.mean - exact) <= Z * stderr, (res.mean, exact, stderr)
+
+
+@pytest.mark.parametrize("name", sb.samplers.names())
+def test_estimates_are_bit_identical_for_any_memory_budget(name):
+    dim = 3
+    n = sb.samplers.get(name).round_n(512, dim)
+    one_trial = trial_bytes(n, dim, dim, 8)
+    budgets = ["1GiB", 64 * 2**20, one_trial * 3, one_trial]
+    assert block_trials(n, dim, dim, 8, one_trial) == 1
+    for f in (product_exp, lambda x: (x ** -0.3).sum(-1), lambda x: torch.cos(7 * x).prod(-1)):
+        runs = [sb.run_trials(f, name, dim=dim, n=n, trials=13, seed=5, memory_budget=b) for b in budgets]
+        for run in runs[1:]:
+            assert torch.equal(run.estimates, runs[0].estimates)
+
+
+def test_same_seed_same_estimates_and_seeds_differ():
+    a = sb.run_trials(product_exp, "jittered", dim=2, n=64, trials=10, seed=1)
+    b = sb.run_trials(product_exp, "jittered", dim=2, n=64, trials=10, seed=1)
+    c = sb.run_trials(product_exp, "jittered", dim=2, n=64, trials=10, seed=2)
+    assert torch.equal(a.estimates, b.estimates)
+    assert not torch.equal(a.estimates, c.estimates)
+
+
+def test_trial_stream_depends_only_on_seed_and_trial():
+    """A trial's points do not depend on how many trials run (so chunking cannot matter)."""
+    short = sb.run_trials(product_exp, "latin_hypercube", dim=2, n=2000, trials=3, seed=9)
+    long = sb.run_trials(product_exp, "latin_hypercube", dim=2, n=2000, trials=40, seed=9)
+    assert torch.equal(short.estimates, long.estimates[:3])
+
+
+def test_result_record():
+    res = sb.run_trials("genz_gaussian", "jittered", dim=2, n=64, trials=20, seed=0) \
+        if "genz_gaussian" in sb.integrands.names() else \
+        sb.run_trials(product_exp, "jittered", dim=2, n=64, trials=20, seed=0)
+    assert res.estimates.shape == (20,) and res.estimates.dtype == torch.float64
+    assert res.seconds > 0 and res.n == 64 and res.dim == 2 and res.trials == 20
+
+
+def test_any_callable_and_float32_accumulates_in_float64():
+    res = sb.run_trials(lambda x: x.sum(-1) ** 2, "latin_hypercube", dim=4, n=1000, trials=50, seed=1,
+                        dtype=torch.float32)
+    assert res.estimates.dtype == torch.float64 and res.dtype == "float32"
+    exact = 4 / 3 + 4 * 3 / 4
+    assert abs(res.mean - exact) <= Z * math.sqrt(res.variance / res.trials)
+
+
+def test_nan_fails_naming_integrand_trial_and_point():
+    def spiky(x):
+        out = x.sum(-1)
+        return torch.where(x[..., 0] > 0.999, torch.nan, out)
+
+    with pytest.raises(NonFiniteValueError, match=r"integrand spiky .* in trial \d+ at point \d+: u = \["):
+        sb.run_trials(spiky, "independent", dim=2, n=4096, trials=5, seed=0)
+
+
+def test_inf_fails_too():
+    with pytest.raises(NonFiniteValueError, match="inf"):
+        sb.run_trials(lambda x: 1 / (x[..., 0] - x[..., 0]), "jittered", dim=1, n=8, trials=2)
+
+
+def test_inadmissible_n_error():
+    with pytest.raises(InadmissibleSampleCount, match="nearest: 9, 16"):
+        sb.run_trials(product_exp, "jittered", dim=2, n=10, trials=2)
+    with pytest.raises(InadmissibleSampleCount, match="sobol needs n = 2\\^m"):
+        sb.run_trials(product_exp, "sobol", dim=2, n=100, trials=2)
+
+
+def test_bad_arguments_are_clear():
+    with pytest.raises(TypeError, match="dim must be an int"):
+        sb.run_trials(product_exp, "jittered", dim=2.0, n=16, trials=2)
+    with pytest.raises(ValueError, match="trials must be >= 1"):
+        sb.run_trials(product_exp, "jittered", dim=2, n=16, trials=0)
+    with pytest.raises(ValueError, match="memory budget"):
+        sb.run_trials(product_exp, "jittered", dim=2, n=16, trials=2, memory_budget="lots")
+    with pytest.raises(ValueError, match="more than the memory budget"):
+        sb.run_trials(product_exp, "independent", dim=8, n=2**20, trials=2, memory_budget="16MiB")
+
+
+def test_parse_bytes():
+    assert parse_bytes("256MiB") == 256 * 2**20
+    assert parse_bytes("1.5 GB") == 1_500_000_000
+    assert parse_bytes(1e6) == 1_000_000
+    for bad in ("-3MB", "ten", 0, float("nan"), True):
+        with pytest.raises((ValueError, TypeError)):
+            parse_bytes(bad)
