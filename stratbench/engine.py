@@ -81,6 +81,27 @@ def resolve_cell(integrand, sampler, warp, dim: int) -> tuple[Integrand, Sampler
     return f, layout, density
 
 
+#: rows are summed in chunks of this many values, each chunk by one thread
+SUM_CHUNK = 4096
+
+
+def row_sums(values: torch.Tensor) -> torch.Tensor:
+    """Sum each row of ``values`` (float64 ``(rows, n)``) in an order fixed by n alone.
+
+    Chunks of :data:`SUM_CHUNK` are summed one per thread, then the chunk sums serially, so
+    the result does not depend on the number of rows in a block or on the thread count.
+    """
+    rows, n = values.shape
+    full = n - n % SUM_CHUNK
+    parts = []
+    if full:
+        parts.append(values[:, :full].reshape(rows * (full // SUM_CHUNK), SUM_CHUNK).sum(-1).view(rows, -1))
+    if full < n:
+        parts.append(torch.stack([row.sum() for row in values[:, full:]]).view(rows, 1))
+    chunks = torch.cat(parts, dim=1) if len(parts) > 1 else parts[0]
+    return torch.stack([row.sum() for row in chunks])
+
+
 def _first_bad(values: torch.Tensor) -> tuple[int, int]:
     bad = (~torch.isfinite(values)).nonzero()[0]
     return int(bad[0]), int(bad[1])
@@ -170,8 +191,7 @@ def run_trials(
                 f"n {n}) gave {values[t, i].item()} in trial {first + t} at point {i}: "
                 f"u = {u[t, i].tolist()}, x = {x[t, i].tolist()}"
             )
-        values = values.to(torch.float64).cpu()
-        return torch.stack([row.sum() for row in values]) / n
+        return row_sums(values.to(torch.float64).cpu()) / n
 
     starts = range(0, trials, block)
     start = time.perf_counter()
