@@ -88,11 +88,11 @@ def fit_power_law(
 ) -> ConvergenceFit:
     """Fit ``values ~ C * ns**slope`` in log-log space.
 
-    With ``value_stderr`` the fit is weighted least squares with var(log y) = (se(y) / y)^2;
-    the slope's standard error is the larger of the weights-implied one and the one scaled by
-    the residual scatter (so a curve that does not follow a line widens its own interval);
-    the interval uses Student's t with points - 2 degrees of freedom when the scatter
-    dominates, the normal law otherwise. Without it, ordinary least squares with t.
+    With ``value_stderr`` the fit is weighted least squares with var(log y) = (se(y) / y)^2
+    and a normal-law interval; when the residuals scatter more than the weights allow
+    (chi^2 / dof = S^2 > 1), the standard error is multiplied by S (the Particle Data Group's
+    scale factor), so a curve that does not follow a line widens its own interval. Without
+    ``value_stderr``, ordinary least squares with a Student t interval.
 
     Parameters
     ----------
@@ -143,10 +143,9 @@ def fit_power_law(
         stderr = math.sqrt(cov[1, 1] * scale) if dof > 0 else math.nan
         method = "ols"
     else:
-        scale = chi2 / dof if dof > 0 else 1.0
-        scaled = dof > 0 and scale > 1.0
-        stderr = math.sqrt(cov[1, 1] * (scale if scaled else 1.0))
-        dist = stats.t(dof) if scaled else stats.norm()
+        scale = max(1.0, chi2 / dof) if dof > 0 else 1.0
+        stderr = math.sqrt(cov[1, 1] * scale)
+        dist = stats.norm()
         method = "wls"
     q = dist.isf((1 - confidence) / 2) if dist is not None else math.nan
     return ConvergenceFit(

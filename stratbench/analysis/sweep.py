@@ -12,12 +12,13 @@ from ..engine import TrialResult, resolve_cell, run_trials
 from ..errors import StratbenchValueError
 from ..streams import derive_seed
 from .moments import sample_moments
+from .tails import integrand_tail
 
 COLUMNS = [
     "integrand", "sampler", "warp", "dim", "smoothness", "n_requested", "n", "rounded", "trials",
     "seed", "dtype", "mean", "variance", "variance_stderr", "stderr", "exact", "bias", "mse",
     "rmse", "abs_exact", "normalised_rmse", "seconds", "seconds_per_trial", "efficiency",
-    "kurtosis", "max_share",
+    "kurtosis", "max_share", "tail_index", "tail_ci_low", "tail_ci_high", "tail_variance",
 ]
 
 
@@ -87,12 +88,16 @@ def sweep(
     dtype: torch.dtype = torch.float64,
     device: str | torch.device = "cpu",
     memory_budget: int | str = DEFAULT_MEMORY_BUDGET,
+    diagnose_tails: bool = True,
 ) -> pd.DataFrame:
     """Run ``trials`` trials at each n in ``ns`` and tabulate variance, errors and cost.
 
     A requested n the layout does not admit is rounded to the nearest admissible one (the row
     says ``rounded``); each n gets its own stream (``derive_seed(seed, n)``), so the rows are
-    independent.
+    independent. With ``diagnose_tails`` every row also carries the tail index of
+    h = f(T(u)) / p(T(u)) (:func:`stratbench.analysis.tails.integrand_tail`): where
+    ``tail_variance`` is "infinite", the variance column estimates nothing and no slope
+    should be fitted.
 
     Returns
     -------
@@ -114,4 +119,9 @@ def sweep(
             dtype=dtype, device=device, memory_budget=memory_budget,
         )
         rows.append(summarise(result, smoothness=f.smoothness, n_requested=requested))
-    return pd.DataFrame(rows, columns=COLUMNS)
+    frame = pd.DataFrame(rows, columns=COLUMNS)
+    if diagnose_tails:
+        tail = integrand_tail(f, dim=dim, warp=density, seed=seed)
+        frame = frame.assign(tail_index=tail.index, tail_ci_low=tail.ci_low,
+                             tail_ci_high=tail.ci_high, tail_variance=tail.variance)
+    return frame

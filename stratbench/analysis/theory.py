@@ -2,7 +2,8 @@
 
 The table is THEORY.md's: Mitchell (1996) for jittered sampling, the CLT for independent
 points and fixed grids, Stein (1987) and Owen (1992) for Latin hypercubes, Chiu, Shirley and
-Wang (1994) and Kensler (2013) for the multi-jittered pair, Owen (1997, 2003) for scrambled
+Wang (1994) for multi-jittered sampling, Kensler (2013) for its correlated variant (whose
+smooth rate is -1.5, not -2: see :func:`_correlated_multi_jittered`), Owen (1997, 2003) for scrambled
 Sobol' points, Jarosz et al. (2019) for padded 1D/2D strata.
 """
 
@@ -13,6 +14,8 @@ import math
 from ..errors import StratbenchValueError
 
 SMOOTH, DISCONTINUOUS, SINGULAR = "smooth", "discontinuous", "singular"
+#: layouts whose every one-dimensional projection is a Latin set (one point in each of N rows)
+LATIN_LAYOUTS = ("latin_hypercube", "multi_jittered", "correlated_multi_jittered", "sobol")
 
 
 def _jittered(smoothness: str, dim: int) -> float | None:
@@ -23,13 +26,31 @@ def _jittered(smoothness: str, dim: int) -> float | None:
     return None
 
 
-def _blocks(smoothness: str, dim: int, additive: bool, block: int) -> float | None:
-    """Layouts that stratify blocks of ``block`` dims and decorrelate the blocks."""
+def _blocks(smoothness: str, dim: int, additive: bool, block: int, rate=None) -> float | None:
+    """Layouts that stratify blocks of ``block`` dims and decorrelate the blocks; ``rate`` is
+    the slope inside one block (default: jittered's)."""
+    rate = rate or _jittered
     if dim <= block:
-        return _jittered(smoothness, dim)
+        return rate(smoothness, dim)
     if smoothness == SINGULAR:
         return None
-    return _jittered(smoothness, block) if additive else -1.0
+    return rate(smoothness, block) if additive else -1.0
+
+
+def _correlated_multi_jittered(smoothness: str, dim: int) -> float | None:
+    """Kensler's CMJ shares one sub-row permutation across all columns (and one sub-column
+    permutation across all rows): every point of row j sits at the same relative x-offset
+    delta_j, of size 1/m. A constant gradient cancels (the offsets form a permutation), but
+    the mixed part of a smooth non-additive f does not: the row sums G_j of df/dx differ by
+    O(m) between rows, so Var ~ (1/N^2) * q * m^2 * (1/m)^2 = 1 / (m^2 q) = N^-1.5 for
+    m = q = sqrt(N). Measured: -1.51 with an independent implementation of Kensler's swap
+    listing on exp(x + y), against -2.14 with independent per-column shuffles (multi-jittered).
+    """
+    if dim == 1:
+        return _jittered(smoothness, 1)
+    if smoothness == SMOOTH:
+        return -1.5
+    return _jittered(smoothness, dim)
 
 
 def expected_slope(
@@ -77,12 +98,14 @@ def expected_slope(
         return _jittered(smoothness, dim)
     if name == "grid":
         return -1.0
+    if name in LATIN_LAYOUTS and (dim == 1 or additive):
+        return _jittered(smoothness, 1)  # every axis alone is a Latin set of N rows
     if name == "latin_hypercube":
-        if dim == 1 or additive:
-            return _jittered(smoothness, 1)
         return -1.0
-    if name in ("multi_jittered", "correlated_multi_jittered"):
+    if name == "multi_jittered":
         return _blocks(smoothness, dim, additive, 2)
+    if name == "correlated_multi_jittered":
+        return _blocks(smoothness, dim, additive, 2, _correlated_multi_jittered)
     if name == "padded":
         return _blocks(smoothness, dim, additive, block_size)
     if name == "sobol":

@@ -37,6 +37,9 @@ class Integrand(ABC):
     domain: ClassVar[Domain] = CUBE
     #: whether f >= 0 everywhere (then the integral of |f| is ``exact``)
     nonnegative: ClassVar[bool] = True
+    #: whether f is a sum of one-dimensional functions (Latin rows then remove all variance
+    #: but the 1D stratification error: slope -3 for smooth f)
+    additive: ClassVar[bool] = False
     #: dimensions the integrand is defined for (None: any dim >= 1)
     fixed_dim: ClassVar[int | None] = None
 

@@ -8,7 +8,8 @@ True
 from __future__ import annotations
 
 from ..registry import Registry
-from .base import Sampler, Stratification, open_unit_interval
+from ..numerics import open_unit_interval
+from .base import Sampler, Stratification
 from .correlated_multi_jittered import CorrelatedMultiJittered
 from .grid import Grid
 from .independent import Independent

@@ -26,6 +26,7 @@ from typing import ClassVar
 
 import torch
 
+from ..numerics import open_unit_interval
 from ..errors import InadmissibleSampleCount, StratbenchTypeError, StratbenchValueError
 
 
@@ -40,23 +41,6 @@ class Stratification:
     dims: tuple[int, ...]
     counts: tuple[int, ...]
     per_cell: int
-
-
-def open_unit_interval(points: torch.Tensor) -> torch.Tensor:
-    """Clamp ``points`` into the open interval (0, 1) of their own dtype.
-
-    The bounds are the smallest positive normal number and the largest number below 1, so an
-    inverse CDF or ``x ** -alpha`` downstream never sees an exact 0 or 1.
-    """
-    info = torch.finfo(points.dtype)
-    return points.clamp_(min=info.tiny, max=1.0 - info.eps / 2)
-
-
-def nearest_in_sequence(n: int, candidates: list[int]) -> list[int]:
-    """The admissible neighbours of ``n`` among sorted ``candidates``: the one below and above."""
-    below = [c for c in candidates if c < n]
-    above = [c for c in candidates if c > n]
-    return ([below[-1]] if below else []) + ([above[0]] if above else [])
 
 
 def integer_root(value: int, degree: int) -> int:
@@ -195,7 +179,7 @@ class Sampler(ABC):
                 f"{self.name}._sample_streams returned shape {tuple(points.shape)}, "
                 f"expected {(len(generators), n, dim)}"
             )
-        return open_unit_interval(points.to(dtype=dtype))
+        return open_unit_interval(points.to(dtype=dtype), inplace=True)
 
     def _sample_streams(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
         out = torch.empty(len(generators), n, dim, dtype=torch.float64)

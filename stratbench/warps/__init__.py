@@ -10,7 +10,12 @@ from __future__ import annotations
 from ..errors import StratbenchTypeError
 from ..registry import Registry
 from .base import Warp
+from .disk import ConcentricDisk, PolarDisk
+from .hemisphere import CosineHemisphere, UniformHemisphere
 from .identity import Identity
+from .power import Power
+from .truncated_exponential import TruncatedExponential
+from .truncated_normal import TruncatedNormal
 
 registry: Registry[Warp] = Registry("warp")
 register = registry.register
@@ -20,6 +25,13 @@ lookup = registry.lookup
 parameters = registry.parameters
 
 register("identity")(Identity)
+register("power")(Power)
+register("truncated_exponential")(TruncatedExponential)
+register("truncated_normal")(TruncatedNormal)
+register("uniform_hemisphere")(UniformHemisphere)
+register("cosine_hemisphere")(CosineHemisphere)
+register("concentric_disk")(ConcentricDisk)
+register("polar_disk")(PolarDisk)
 
 
 def resolve(warp, default: str) -> Warp:

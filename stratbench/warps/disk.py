@@ -1,0 +1,106 @@
+"""Uniform warps onto the unit disk: the concentric (Shirley-Chiu) and the polar map."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from ..domains import UNIT_DISK
+from ..numerics import open_unit_interval
+from ._common import batch_zeros, inner_radius
+from .base import Warp
+
+_LOG_PI = math.log(math.pi)
+
+
+def concentric_map(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Signed radius and angle of the Shirley-Chiu concentric map of ``u`` of shape ``(..., 2)``.
+
+    With ``a = 2 u_1 - 1`` and ``b = 2 u_2 - 1``: where ``|a| > |b|``, ``r = a`` and
+    ``phi = (pi/4) b/a``, else ``r = b`` and ``phi = pi/2 - (pi/4) a/b`` (the point is
+    ``(r cos phi, r sin phi)``). So ``|r| = max(|a|, |b|)``: the square ring
+    ``max(|a|, |b|) in [s, t]`` maps onto the annulus ``s <= |x| <= t``. ``|r|`` is capped just
+    below 1 so that the point stays inside the open disk after rounding.
+    """
+    a = 2.0 * u[..., 0] - 1.0
+    b = 2.0 * u[..., 1] - 1.0
+    use_a = a.abs() > b.abs()
+    one = torch.ones_like(a)
+    a_safe = torch.where(a == 0, one, a)
+    b_safe = torch.where(b == 0, one, b)
+    r = torch.where(use_a, a, b)
+    phi = torch.where(use_a, (math.pi / 4) * (b / a_safe), math.pi / 2 - (math.pi / 4) * (a / b_safe))
+    limit = inner_radius(u.dtype)
+    return r.clamp(-limit, limit), phi
+
+
+class ConcentricDisk(Warp):
+    """Uniform density 1/pi on the unit disk by the Shirley-Chiu concentric map (keeps strata).
+
+    The square ``[0, 1]^2`` is recentred to ``[-1, 1]^2`` and each concentric square ring is
+    sent onto the annulus of the same radii, so neighbouring cells of a stratified layout map to
+    compact, neighbouring disk regions (Shirley and Chiu, "A low distortion map between disk
+    and square", 1997). The map is area-preserving up to the constant pi: ``weight = pi``.
+
+    Examples
+    --------
+    >>> import torch
+    >>> w = ConcentricDisk()
+    >>> u = torch.tensor([[1.0, 0.5], [0.75, 0.75]], dtype=torch.float64)
+    >>> w.forward(u).norm(dim=-1)        # |x| = max(|2u - 1|), just inside the disk
+    tensor([1.0000, 0.5000], dtype=torch.float64)
+    >>> w.weight(u, w.forward(u))
+    tensor([3.1416, 3.1416], dtype=torch.float64)
+    """
+
+    codomain = UNIT_DISK
+
+    def _forward(self, u):
+        self.check_dim(u.shape[-1])
+        r, phi = concentric_map(u)
+        return torch.stack((r * torch.cos(phi), r * torch.sin(phi)), dim=-1)
+
+    def _log_abs_det_jacobian(self, u, x):
+        return batch_zeros(u, _LOG_PI)
+
+    def weight(self, u, x):
+        return batch_zeros(u, math.pi)
+
+    def _log_density(self, x):
+        return batch_zeros(x, -_LOG_PI)
+
+
+class PolarDisk(Warp):
+    """Uniform density 1/pi on the unit disk by polar coordinates r = sqrt(u1), phi = 2 pi u2.
+
+    Exact and simple, but it distorts strata: a cell of ``u_1`` width ``1/M`` next to 0 maps to
+    radii ``[0, M^-1/2]``, one next to 1 to a thin ring of width about ``1/(2M)``, and cells
+    touching ``u_1 = 0`` all meet at the centre. Kept as the baseline the concentric map
+    improves on.
+
+    Examples
+    --------
+    >>> import torch
+    >>> w = PolarDisk()
+    >>> w.forward(torch.tensor([[0.25, 0.25]], dtype=torch.float64))
+    tensor([[3.0616e-17, 5.0000e-01]], dtype=torch.float64)
+    """
+
+    codomain = UNIT_DISK
+
+    def _forward(self, u):
+        self.check_dim(u.shape[-1])
+        u = open_unit_interval(u)
+        r = torch.sqrt(u[..., 0]).clamp(max=inner_radius(u.dtype))
+        phi = (2.0 * math.pi) * u[..., 1]
+        return torch.stack((r * torch.cos(phi), r * torch.sin(phi)), dim=-1)
+
+    def _log_abs_det_jacobian(self, u, x):
+        return batch_zeros(u, _LOG_PI)
+
+    def weight(self, u, x):
+        return batch_zeros(u, math.pi)
+
+    def _log_density(self, x):
+        return batch_zeros(x, -_LOG_PI)
