@@ -191,7 +191,9 @@ def run_trials(
                 f"n {n}) gave {values[t, i].item()} in trial {first + t} at point {i}: "
                 f"u = {u[t, i].tolist()}, x = {x[t, i].tolist()}"
             )
-        return row_sums(values.to(torch.float64).cpu()) / n
+        values = values.to(torch.float64).cpu()
+        shift = values[:, :1]  # summing h - h[0] keeps f + 1e8 exact to rounding of h itself
+        return shift[:, 0] + row_sums(values - shift) / n
 
     starts = range(0, trials, block)
     start = time.perf_counter()
