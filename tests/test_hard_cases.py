@@ -1,0 +1,139 @@
+"""Numerically hard cases: singular integrands, peaks, cancellation, offsets, float32, limits."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+import stratbench as sb
+from stratbench.analysis.moments import sample_moments
+from stratbench.errors import InadmissibleSampleCount, StratbenchValueError
+from stats_tolerance import Z
+
+LAYOUTS = sb.samplers.names()
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+@pytest.mark.parametrize("alpha", [0.25, 0.45, 0.6, 0.75])
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_singular_product_never_gives_inf_or_nan(name, alpha, dtype):
+    """Open-interval uniforms keep x^-alpha finite for every layout, in float32 too."""
+    dim = 2
+    n = sb.samplers.get(name).round_n(1024, dim)
+    res = sb.run_trials(sb.integrands.get("singular_product", dim=dim, alpha=alpha), name,
+                        dim=dim, n=n, trials=64, seed=1, dtype=dtype)
+    assert bool(torch.isfinite(res.estimates).all())
+
+
+@pytest.mark.parametrize("alpha, verdict", [(0.25, "finite"), (0.6, "infinite"), (0.75, "infinite")])
+def test_infinite_variance_is_detected_not_fitted(alpha, verdict):
+    df = sb.sweep(sb.integrands.get("singular_product", dim=1, alpha=alpha), "independent", dim=1,
+                  ns=[16, 64, 256], trials=100, seed=0)
+    assert set(df["tail_variance"]) == {verdict}
+    if verdict == "infinite":
+        assert float(df["tail_ci_high"].iloc[0]) < 2
+
+
+@pytest.mark.parametrize("alpha", [0.25, 0.6, 0.75])
+@pytest.mark.parametrize("name", ["independent", "jittered", "sobol"])
+def test_power_warp_makes_singular_product_exact(name, alpha):
+    dim = 2
+    n = sb.samplers.get(name).round_n(256, dim)
+    res = sb.run_trials(sb.integrands.get("singular_product", dim=dim, alpha=alpha), name, dim=dim,
+                        n=n, trials=20, seed=2, warp=sb.warps.get("power", alpha=alpha))
+    assert (res.estimates - 1).abs().max().item() <= 1e-12
+
+
+@pytest.mark.parametrize("family", ["genz_gaussian", "genz_product_peak"])
+def test_sharp_peak_fit_reports_pre_asymptotic_range(family):
+    """A peak of width 1/a shows the jittered rate only once N^(1/d) is well above a: the
+    asymptotic window drops the small N (reported) and recovers -2 on the rest."""
+    f = sb.integrands.get(family, dim=2, a=100.0, u=0.5)
+    df = sb.sweep(f, "jittered", dim=2, ns=[m * m for m in (2, 4, 8, 16, 32, 64, 128, 256)],
+                  trials=200, seed=0, diagnose_tails=False)
+    fit = sb.fit_convergence(df["n"], df["variance"], df["variance_stderr"], window="asymptotic",
+                             confidence=1 - 1e-4)
+    assert fit.pre_asymptotic and fit.n_min > 4 and fit.n_max == 65536
+    assert fit.contains(-2.0)
+
+
+def test_near_zero_integral_reports_error_against_integral_of_abs():
+    """cos(2 pi u1 + a x) over [0,1]: choose u1 so the integral is ~0; relative error is then
+    meaningless, the error normalised by the integral of |f| is not."""
+    a = 4.0
+    u1 = ((math.pi / 2 - a / 2) / (2 * math.pi)) % 1.0
+    f = sb.integrands.get("genz_oscillatory", dim=1, a=a, u=u1)
+    assert abs(f.exact) < 1e-12 and f.abs_exact > 0.1
+    df = sb.sweep(f, "jittered", dim=1, ns=[64, 256], trials=100, seed=0, diagnose_tails=False)
+    relative = df["rmse"] / abs(f.exact)
+    assert bool((relative > 1e6).all())
+    assert bool((df["normalised_rmse"] < 1e-2).all())
+
+
+def test_large_offset_keeps_mean_and_variance():
+    """f + 1e8: the engine sums h - h[0] and the moments are two-pass around the mean, so the
+    only loss is the rounding of f + 1e8 itself (ulp 1.5e-8 per value)."""
+    def f(x):
+        return torch.exp(x).prod(-1)
+
+    plain = sb.run_trials(f, "jittered", dim=2, n=4096, trials=100, seed=3)
+    shifted = sb.run_trials(lambda x: f(x) + 1e8, "jittered", dim=2, n=4096, trials=100, seed=3)
+    rounding = math.ulp(1e8) / 2
+    assert (shifted.estimates - 1e8 - plain.estimates).abs().max().item() <= rounding
+    sd = math.sqrt(plain.variance)
+    assert abs(math.sqrt(shifted.variance) - sd) <= 2 * rounding
+    naive = float((shifted.estimates**2).mean() - shifted.estimates.mean() ** 2)
+    assert abs(naive - plain.variance) > 10 * abs(shifted.variance - plain.variance)
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e8, 1e12])
+def test_moments_are_exact_to_rounding_under_huge_shifts(offset):
+    """Against exact rational arithmetic on the very same float64 values."""
+    from fractions import Fraction
+
+    x = torch.randn(1000, generator=torch.Generator().manual_seed(0), dtype=torch.float64) + offset
+    got = sample_moments(x)
+    values = [Fraction(v) for v in x.tolist()]
+    mean = sum(values) / len(values)
+    variance = sum((v - mean) ** 2 for v in values) / (len(values) - 1)
+    spread = abs(float(mean)) + math.sqrt(float(variance))
+    assert abs(got.mean - float(mean)) <= 4 * torch.finfo(torch.float64).eps * spread
+    assert abs(got.variance / float(variance) - 1) <= 1e-9
+
+
+def test_float32_matches_float64_at_large_n():
+    """Points and f in float32, sums in float64: at n = 2^24 the estimate differs from the
+    float64 one (same seed, same uniforms) by at most the float32 rounding of points and f,
+    |f| * 2 (d + 1) eps32 on average."""
+    dim, n = 2, 2**24
+
+    def f(x):
+        return torch.exp(x).prod(-1)
+
+    options = dict(dim=dim, n=n, trials=2, seed=5, memory_budget="2GiB")
+    r32 = sb.run_trials(f, "independent", dtype=torch.float32, **options)
+    r64 = sb.run_trials(f, "independent", **options)
+    bound = r64.estimates.abs() * 2 * (dim + 1) * torch.finfo(torch.float32).eps
+    assert bool(((r32.estimates - r64.estimates).abs() <= bound).all())
+    stderr = 0.5 * (math.e**2 - 1) / math.sqrt(n)
+    assert abs(r32.mean - (math.e - 1) ** dim) <= Z * stderr + float(bound.max())
+
+
+def test_sobol_refuses_non_power_of_two():
+    with pytest.raises(InadmissibleSampleCount, match=r"n = 2\^m; got 1000 for dim 2 \(nearest: 512, 1024\)"):
+        sb.run_trials("product_exp", "sobol", dim=2, n=1000, trials=2)
+
+
+def test_jittered_in_twelve_dimensions_errs_clearly_or_uses_explicit_strata():
+    with pytest.raises(InadmissibleSampleCount, match="nearest: 531441, 16777216"):
+        sb.run_trials("product_exp", "jittered", dim=12, n=10**6, trials=2)
+    with pytest.raises(StratbenchValueError, match="more than the memory budget"):
+        sb.run_trials("product_exp", "jittered", dim=12, n=4**12, trials=2)
+    with pytest.raises(StratbenchValueError, match="cells"):
+        sb.run_trials("product_exp", sb.samplers.get("grid", strata=10), dim=12, n=10**12, trials=2)
+    strata = [2] * 12
+    res = sb.run_trials("product_exp", sb.samplers.get("jittered", strata=strata), dim=12, n=4096,
+                        trials=20, seed=0)
+    assert abs(res.mean - (math.e - 1) ** 12) <= Z * math.sqrt(res.variance / 20)
