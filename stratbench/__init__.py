@@ -1,11 +1,12 @@
 """stratbench: measure how stratified layouts reduce Monte Carlo variance."""
 
-from . import integrands, samplers, warps
+from . import integrands, numerics, samplers, warps  # noqa: F401  (public modules)
 from .analysis import (ConvergenceFit, expected_slope, fit_convergence, fit_power_law,
                        halving_factor, sweep, verdict)
 from .engine import TrialResult, run_trials
 from .errors import (ConfigError, InadmissibleSampleCount, NonFiniteValueError, StratbenchError,
                      StratbenchTypeError, StratbenchValueError, UnknownNameError)
+from .experiment import load_config, run_experiment
 
 __version__ = "0.1.0"
 
@@ -13,4 +14,5 @@ __all__ = ["samplers", "integrands", "warps", "run_trials", "TrialResult", "swee
            "fit_convergence", "fit_power_law", "ConvergenceFit", "expected_slope",
            "halving_factor", "verdict", "StratbenchError",
            "StratbenchTypeError", "StratbenchValueError", "UnknownNameError",
-           "InadmissibleSampleCount", "NonFiniteValueError", "ConfigError", "__version__"]
+           "InadmissibleSampleCount", "NonFiniteValueError", "ConfigError", "__version__",
+           "run_experiment", "load_config"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from ..errors import StratbenchTypeError
 from ..registry import Registry
+from . import genz, geometric, scenes
 from .base import SMOOTHNESS, CallableIntegrand, Integrand
 
 registry: Registry[Integrand] = Registry("integrand")
@@ -17,6 +18,24 @@ register = registry.register
 names = registry.names
 lookup = registry.lookup
 parameters = registry.parameters
+
+register("genz_oscillatory")(genz.GenzOscillatory)
+register("genz_product_peak")(genz.GenzProductPeak)
+register("genz_corner_peak")(genz.GenzCornerPeak)
+register("genz_gaussian")(genz.GenzGaussian)
+register("genz_continuous")(genz.GenzContinuous)
+register("genz_discontinuous")(genz.GenzDiscontinuous)
+register("ball")(geometric.Ball)
+register("halfspace")(geometric.HalfSpace)
+register("singular_product")(geometric.SingularProduct)
+register("sum_squared")(geometric.SumSquared)
+register("sum_exp")(geometric.SumExp)
+register("product_exp")(geometric.ProductExp)
+register("pixel_edge")(scenes.PixelEdge)
+register("pixel_disk")(scenes.PixelDisk)
+register("pixel_lens_time")(scenes.PixelLensTime)
+register("cosine_lobe")(scenes.CosineLobe)
+register("disk_light")(scenes.DiskLight)
 
 
 def get(name: str, dim: int, **params) -> Integrand:

@@ -7,6 +7,7 @@ import math
 
 import torch
 
+from ..params import real
 from .base import Sampler
 from .cells import latin_rows, uniform_streams
 from .multi_jittered import pair_strata
@@ -82,10 +83,7 @@ class CorrelatedMultiJittered(Sampler):
     """
 
     def __init__(self, aspect: float = 1.0):
-        aspect = float(aspect)
-        if not (math.isfinite(aspect) and aspect > 0):
-            raise ValueError(f"aspect must be a positive finite number, got {aspect}")
-        self.aspect = aspect
+        self.aspect = real(aspect, "aspect", "correlated_multi_jittered", low=1e-6, high=1e6)
 
     def strata(self, n, dim):
         m, q = kensler_grid(n, self.aspect)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from ..errors import StratbenchValueError
+from ..params import positive_int
 from .base import Sampler, Stratification
 from .cells import jitter_cells
-from .jittered import _positive_int
 
 
 class Grid(Sampler):
@@ -21,7 +21,7 @@ class Grid(Sampler):
     max_cells = 2**24
 
     def __init__(self, strata: int = 2):
-        self.strata_per_axis = _positive_int("strata", strata)
+        self.strata_per_axis = positive_int(strata, "strata", "grid")
 
     def _cells(self, dim):
         cells = self.strata_per_axis**dim

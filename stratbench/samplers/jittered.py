@@ -5,17 +5,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from ..errors import StratbenchTypeError, StratbenchValueError
+from ..errors import StratbenchTypeError
+from ..params import positive_int
 from .base import Sampler, Stratification, integer_root
 from .cells import jitter_cells
-
-
-def _positive_int(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise StratbenchTypeError(f"{name} must be an int, got {value!r}")
-    if value < 1:
-        raise StratbenchValueError(f"{name} must be >= 1, got {value}")
-    return value
 
 
 class Jittered(Sampler):
@@ -31,11 +24,13 @@ class Jittered(Sampler):
     """
 
     def __init__(self, per_stratum: int = 1, strata: Sequence[int] | None = None):
-        self.per_stratum = _positive_int("per_stratum", per_stratum)
+        self.per_stratum = positive_int(per_stratum, "per_stratum", "jittered")
         if strata is not None:
             if isinstance(strata, (str, bytes)) or not isinstance(strata, Sequence) or not strata:
-                raise StratbenchTypeError(f"strata must be a non-empty list of ints, got {strata!r}")
-            strata = [_positive_int(f"strata[{i}]", s) for i, s in enumerate(strata)]
+                raise StratbenchTypeError(
+                    f"jittered: parameter strata must be a non-empty list of ints, got {strata!r}"
+                )
+            strata = [positive_int(s, f"strata[{i}]", "jittered") for i, s in enumerate(strata)]
         self.strata_per_axis = None if strata is None else tuple(strata)
 
     def cells(self, n: int, dim: int) -> tuple[int, ...] | None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from ..params import flag
 from .base import Sampler, Stratification
 from .cells import uniform_streams
 from .permutations import permutation_streams
@@ -19,7 +20,7 @@ class LatinHypercube(Sampler):
     """
 
     def __init__(self, centered: bool = False):
-        self.centered = bool(centered)
+        self.centered = flag(centered, "centered", "latin_hypercube")
 
     def strata(self, n, dim):
         return [Stratification((d,), (n,), 1) for d in range(dim)]

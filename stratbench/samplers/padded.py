@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from ..errors import StratbenchValueError
+from ..params import positive_int
 from .base import Sampler, Stratification, integer_root
 from .cells import jitter_cells
-from .jittered import _positive_int
 from .pairs import compose_blocks, dimension_blocks
 
 
@@ -26,10 +26,10 @@ class Padded(Sampler):
     """
 
     def __init__(self, block_size: int = 2, per_stratum: int = 1):
-        if block_size not in (1, 2) or isinstance(block_size, bool):
-            raise StratbenchValueError(f"block_size must be 1 or 2, got {block_size!r}")
+        if block_size not in (1, 2) or isinstance(block_size, bool) or not isinstance(block_size, int):
+            raise StratbenchValueError(f"padded: parameter block_size must be 1 or 2, got {block_size!r}")
         self.block_size = block_size
-        self.per_stratum = _positive_int("per_stratum", per_stratum)
+        self.per_stratum = positive_int(per_stratum, "per_stratum", "padded")
 
     def _cells(self, n, width):
         if n % self.per_stratum:

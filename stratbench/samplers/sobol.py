@@ -7,7 +7,7 @@ import functools
 import torch
 from torch.quasirandom import SobolEngine
 
-from ..errors import StratbenchValueError
+from ..params import choice
 from .base import Sampler, Stratification
 
 BITS = SobolEngine.MAXBIT  # 30: the resolution of torch's direction numbers
@@ -77,9 +77,7 @@ class Sobol(Sampler):
     max_dim = SobolEngine.MAXDIM
 
     def __init__(self, scramble: str = "lms"):
-        if scramble not in ("lms", "shift"):
-            raise StratbenchValueError(f"scramble must be 'lms' or 'shift', got {scramble!r}")
-        self.scramble = scramble
+        self.scramble = choice(scramble, "scramble", "sobol", ("lms", "shift"))
 
     def admits(self, n, dim):
         return n & (n - 1) == 0 and n <= 2**BITS

@@ -8,7 +8,7 @@ import torch
 
 from ..errors import StratbenchValueError
 from ..numerics import open_unit_interval
-from ._common import real_param
+from ..params import real
 from .base import Warp
 
 
@@ -45,7 +45,7 @@ class Power(Warp):
     """
 
     def __init__(self, alpha: float = 0.5):
-        alpha = real_param("power", "alpha", alpha)
+        alpha = real(alpha, "alpha", "warp power")
         if alpha >= 1.0:
             raise StratbenchValueError(
                 f"warp power parameter alpha must be < 1 (x^(-alpha) is not integrable on (0, 1) "

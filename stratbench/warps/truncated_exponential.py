@@ -8,7 +8,7 @@ import torch
 
 from ..errors import StratbenchValueError
 from ..numerics import open_unit_interval
-from ._common import real_param
+from ..params import real
 from .base import Warp
 
 #: below this |rate| the inverse CDF is its first-order expansion (error O(rate^2) < 1e-20)
@@ -52,7 +52,7 @@ class TruncatedExponential(Warp):
     """
 
     def __init__(self, rate: float = 1.0):
-        rate = real_param("truncated_exponential", "rate", rate)
+        rate = real(rate, "rate", "warp truncated_exponential")
         if rate == 0.0:
             raise StratbenchValueError(
                 "warp truncated_exponential parameter rate must be nonzero (use the identity warp "

@@ -8,7 +8,7 @@ import torch
 
 from ..errors import StratbenchValueError
 from ..numerics import open_unit_interval
-from ._common import real_or_list_param
+from ..params import real_or_list
 from .base import Warp
 
 _LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
@@ -78,12 +78,8 @@ class TruncatedNormal(Warp):
 
     def __init__(self, mean: float | list[float] = 0.5, std: float | list[float] = 0.25):
         who = "truncated_normal"
-        mean = real_or_list_param(who, "mean", mean)
-        std = real_or_list_param(who, "std", std)
-        for i, s in enumerate(std if isinstance(std, list) else [std]):
-            if s <= 0.0:
-                key = f"std[{i}]" if isinstance(std, list) else "std"
-                raise StratbenchValueError(f"warp {who} parameter {key} must be > 0, got {s!r}")
+        mean = real_or_list(mean, "mean", f"warp {who}")
+        std = real_or_list(std, "std", f"warp {who}", low=0.0, low_open=True)
         lengths = {len(p) for p in (mean, std) if isinstance(p, list)}
         if len(lengths) > 1:
             raise StratbenchValueError(

@@ -1,0 +1,253 @@
+"""Geometric and hard cases on the unit cube: indicators, a singular product, simple sums."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from fractions import Fraction
+
+import torch
+
+from ..errors import StratbenchValueError
+from .base import Integrand
+from ..params import as_tensor, real, vector
+
+#: most grouped vertex terms the half-space volume formula may enumerate
+MAX_HALFSPACE_TERMS = 2**18
+
+
+class Ball(Integrand):
+    """Ball indicator: f(x) = 1[|x - 1/2| < radius], the seed's pixel coverage in dim dims.
+
+    Parameters
+    ----------
+    dim : int
+        Dimension of the unit cube.
+    radius : float
+        Radius r in (0, 0.5] of the ball centred at the cube's centre (default 0.45).
+
+    Notes
+    -----
+    I = pi^(d/2) r^d / Gamma(d/2 + 1), evaluated through ``lgamma``. The indicator jumps on
+    the sphere, a smooth (d-1)-surface, so its class is "discontinuous".
+    """
+
+    smoothness = "discontinuous"
+
+    def __init__(self, dim: int, radius: float = 0.45):
+        super().__init__(dim)
+        self.radius = real(radius, "radius", self.name, low=0.0, high=0.5, low_open=True)
+
+    def _evaluate(self, x):
+        inside = ((x - 0.5) ** 2).sum(-1) < self.radius**2
+        return inside.to(x.dtype)
+
+    def _exact(self):
+        d = self.dim
+        return math.exp(0.5 * d * math.log(math.pi) + d * math.log(self.radius) - math.lgamma(0.5 * d + 1.0))
+
+
+class HalfSpace(Integrand):
+    """Half-space indicator: f(x) = 1[n.(x - 1/2) > offset], n the normalised ``normal``.
+
+    Parameters
+    ----------
+    dim : int
+        Dimension of the unit cube.
+    normal : list of float, optional
+        The plane's normal, ``dim`` finite numbers not all zero; normalised internally (the
+        unit vector is ``unit_normal``). Default: all ones (the main diagonal).
+    offset : float
+        Signed distance t of the plane from the cube's centre along n (default 0); the
+        plane must cut the cube, |t| < sum |n_i| / 2.
+
+    Notes
+    -----
+    For t = 0 the region is half the cube by the symmetry x -> 1 - x, I = 1/2. For t != 0,
+    I is the exact volume of a cube cut by a plane: reflecting x_i -> 1 - x_i where n_i < 0
+    and dropping the axes where n_i = 0 leaves weights w_i = |n_i| > 0 and
+    vol{w.y <= c} = (k! prod w_i)^-1 sum_{v in {0,1}^k, w.v < c} (-1)^|v| (c - w.v)^k,
+    summed exactly in integers (the float weights are dyadic rationals), with equal weights
+    grouped into binomial terms. Normals whose grouped sum would exceed
+    ``MAX_HALFSPACE_TERMS`` terms are refused when t != 0.
+    """
+
+    smoothness = "discontinuous"
+
+    def __init__(self, dim: int, normal=None, offset: float = 0.0):
+        super().__init__(dim)
+        if normal is None:
+            normal = [1.0] * dim
+        self.normal = vector(normal, "normal", self.name, dim)
+        length = math.hypot(*self.normal)
+        if length == 0.0:
+            raise StratbenchValueError(
+                f"{self.name}: parameter normal must have a nonzero component, got {list(normal)!r}"
+            )
+        self.unit_normal = tuple(n / length for n in self.normal)
+        self.offset = real(offset, "offset", self.name)
+        half_width = math.fsum(abs(n) for n in self.unit_normal) / 2.0
+        if not abs(self.offset) < half_width:
+            raise StratbenchValueError(
+                f"{self.name}: parameter offset must satisfy |offset| < sum|n_i|/2 = "
+                f"{half_width:.6g} for the plane to cut the cube, got {offset!r}"
+            )
+        if self.offset != 0.0:
+            weights = [abs(n) for n in self.unit_normal if n != 0.0]
+            terms = math.prod(m + 1 for m in Counter(weights).values())
+            if terms > MAX_HALFSPACE_TERMS:
+                raise StratbenchValueError(
+                    f"{self.name}: with offset != 0 the exact volume sums {terms} vertex terms for "
+                    f"this normal, more than the {MAX_HALFSPACE_TERMS} supported; use offset 0, "
+                    f"fewer distinct |normal| components, or a lower dim"
+                )
+
+    def _evaluate(self, x):
+        return (((x - 0.5) * as_tensor(self.unit_normal, x)).sum(-1) > self.offset).to(x.dtype)
+
+    def _exact(self):
+        return halfspace_volume(self.unit_normal, self.offset)
+
+
+def halfspace_volume(normal: tuple[float, ...], offset: float) -> float:
+    """Exact volume of {x in [0,1]^d : normal.(x - 1/2) > offset}, rounded once to float."""
+    if offset == 0.0:
+        return 0.5
+    weights = [Fraction(abs(n)) for n in normal if n != 0.0]
+    t = Fraction(offset)
+    # by x -> 1 - x the region {w.(y - 1/2) > t} has the volume of {w.(y - 1/2) < -t}
+    below = cut_cube_volume(weights, sum(weights) / 2 - abs(t))  # vol{w.(y-1/2) <= -|t|}
+    return float(below if t > 0 else 1 - below)
+
+
+def cut_cube_volume(weights: list[Fraction], c: Fraction) -> Fraction:
+    """vol{y in [0,1]^k : w.y <= c} for positive rational weights, exactly."""
+    k = len(weights)
+    if c <= 0:
+        return Fraction(0)
+    if c >= sum(weights):
+        return Fraction(1)
+    scale = math.lcm(*(w.denominator for w in weights), c.denominator)
+    ints = [int(w * scale) for w in weights]
+    cap = int(c * scale)
+    groups = sorted(Counter(ints).items(), reverse=True)
+    total = 0
+
+    def visit(g: int, used: int, sign: int, mult: int) -> None:
+        nonlocal total
+        if g == len(groups):
+            total += sign * mult * (cap - used) ** k
+            return
+        value, count = groups[g]
+        for j in range(count + 1):
+            spent = used + j * value
+            if spent >= cap:
+                break
+            visit(g + 1, spent, sign if j % 2 == 0 else -sign, mult * math.comb(count, j))
+
+    visit(0, 0, 1, 1)
+    return Fraction(total, math.factorial(k) * math.prod(ints))
+
+
+class SingularProduct(Integrand):
+    """Singular product: f(x) = prod (1 - alpha) x_i^-alpha, unbounded at the faces x_i = 0.
+
+    Parameters
+    ----------
+    dim : int
+        Dimension of the unit cube.
+    alpha : float
+        Exponent, finite and < 1 (default 0.5). Var f = ((1-alpha)^2 / (1-2 alpha))^d - 1
+        is finite only for alpha < 1/2: at alpha >= 1/2 plain Monte Carlo (and every
+        stratified layout) has infinite variance, though the power warp p ~ x^-alpha makes
+        the weighted integrand exactly constant.
+
+    Notes
+    -----
+    I = 1 for every alpha. The class is "singular" when f or its gradient is unbounded at the
+    faces (0 < |alpha| < 1), and "smooth" for alpha = 0 (f = 1) and alpha <= -1.
+    """
+
+    smoothness = "singular"
+
+    def __init__(self, dim: int, alpha: float = 0.5):
+        super().__init__(dim)
+        self.alpha = real(alpha, "alpha", self.name, high=1.0, high_open=True)
+        if self.alpha == 0.0 or self.alpha <= -1.0:
+            self.smoothness = "smooth"  # type: ignore[misc]
+
+    def _evaluate(self, x):
+        return ((1.0 - self.alpha) * x.pow(-self.alpha)).prod(-1)
+
+    def _exact(self):
+        return 1.0
+
+
+class SumSquared(Integrand):
+    """Squared sum: f(x) = (sum x_i)^2, smooth with an interaction term Latin hypercube keeps.
+
+    Parameters
+    ----------
+    dim : int
+        Dimension of the unit cube.
+
+    Notes
+    -----
+    I = d/3 + d(d-1)/4.
+    """
+
+    smoothness = "smooth"
+
+    def _evaluate(self, x):
+        return x.sum(-1) ** 2
+
+    def _exact(self):
+        d = self.dim
+        return d / 3.0 + d * (d - 1) / 4.0
+
+
+class SumExp(Integrand):
+    """Additive exponential: f(x) = sum exp(x_i), smooth and additive (Latin hypercube: -3).
+
+    Parameters
+    ----------
+    dim : int
+        Dimension of the unit cube.
+
+    Notes
+    -----
+    I = d (e - 1). The class sets ``additive = True`` (f is a sum of functions of one
+    coordinate each), which the theory uses for Latin-hypercube-type layouts.
+    """
+
+    smoothness = "smooth"
+    #: f = sum_i g(x_i): Latin hypercube removes all of its variance but O(N^-3)
+    additive = True
+
+    def _evaluate(self, x):
+        return torch.exp(x).sum(-1)
+
+    def _exact(self):
+        return self.dim * math.expm1(1.0)
+
+
+class ProductExp(Integrand):
+    """Product exponential: f(x) = prod exp(x_i) = exp(sum x_i), smooth (the quick-run case).
+
+    Parameters
+    ----------
+    dim : int
+        Dimension of the unit cube.
+
+    Notes
+    -----
+    I = (e - 1)^d.
+    """
+
+    smoothness = "smooth"
+
+    def _evaluate(self, x):
+        return torch.exp(x.sum(-1))
+
+    def _exact(self):
+        return math.expm1(1.0) ** self.dim
