@@ -54,6 +54,7 @@ CASES: dict[str, dict[str, dict]] = {
     "cosine_hemisphere": {"default": {}},
     "concentric_disk": {"default": {}},
     "polar_disk": {"default": {}},
+    "irradiance_disk": {"default": {}, "wide": {"ratio": 3.0}, "narrow": {"ratio": 0.2}},
 }
 
 #: cases left out of the iid unbiasedness check, each with its reason
@@ -528,3 +529,11 @@ def test_bad_types_raise_type_error(name, params):
 def test_unknown_parameter_suggests_the_closest():
     with pytest.raises(TypeError, match="alpha"):
         sb.warps.get("power", alpah=0.5)
+
+
+@pytest.mark.parametrize("radius, height", [(1.0, 1.0), (2.0, 0.5)])
+def test_irradiance_disk_makes_an_unoccluded_disk_light_exact(radius, height):
+    light = sb.integrands.get("disk_light", dim=2, radius=radius, height=height)
+    res = sb.run_trials(light, "jittered", dim=2, n=256, trials=10, seed=0,
+                        warp=sb.warps.get("irradiance_disk", ratio=radius / height))
+    assert (res.estimates / light.exact - 1).abs().max().item() <= 1e-12

@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..errors import StratbenchTypeError
 from ..registry import Registry
 from .base import Warp
-from .disk import ConcentricDisk, PolarDisk
+from .disk import ConcentricDisk, IrradianceDisk, PolarDisk
 from .hemisphere import CosineHemisphere, UniformHemisphere
 from .identity import Identity
 from .power import Power
@@ -32,6 +32,7 @@ register("uniform_hemisphere")(UniformHemisphere)
 register("cosine_hemisphere")(CosineHemisphere)
 register("concentric_disk")(ConcentricDisk)
 register("polar_disk")(PolarDisk)
+register("irradiance_disk")(IrradianceDisk)
 
 
 def resolve(warp, default: str) -> Warp:

@@ -1,4 +1,5 @@
-"""Uniform warps onto the unit disk: the concentric (Shirley-Chiu) and the polar map."""
+"""Warps onto the unit disk: the concentric (Shirley-Chiu) and polar uniform maps, and a disk
+light's irradiance density."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import torch
 
 from ..domains import UNIT_DISK
 from ..numerics import open_unit_interval
+from ..params import real
 from ._common import batch_zeros, inner_radius
 from .base import Warp
 
@@ -104,3 +106,57 @@ class PolarDisk(Warp):
 
     def _log_density(self, x):
         return batch_zeros(x, -_LOG_PI)
+
+
+class IrradianceDisk(Warp):
+    """Importance density on the unit disk for a disk light's irradiance: p ∝ 1 / (1 + k² r²)².
+
+    A disk light of radius R at height h above the receiver contributes
+    L h² R² / (R² r² + h²)² per unit area of the unit disk (``disk_light``); with
+    ``ratio = k = R / h`` this density is proportional to it, so the unoccluded light is
+    integrated with zero variance and an occluder leaves only its visibility edge. The
+    angle and the area-uniform radius come from the concentric map (strata stay compact);
+    the radius is then remapped by the inverse CDF ``r = sqrt(c s / (1 - c s)) / k`` with
+    ``s = r_c²`` and ``c = k² / (1 + k²)``.
+
+    Parameters
+    ----------
+    ratio : float
+        Light radius over its height, R / h > 0.
+
+    Examples
+    --------
+    >>> import torch
+    >>> w = IrradianceDisk(ratio=1.0)
+    >>> x = w.forward(torch.tensor([[0.9, 0.5]], dtype=torch.float64))
+    >>> round(float(w.density(x) * w.weight(None, x)), 12)
+    1.0
+    """
+
+    codomain = UNIT_DISK
+
+    def __init__(self, ratio: float = 1.0):
+        self.ratio = real(ratio, "ratio", "warp irradiance_disk", low=1e-6, high=1e6)
+        self._k2 = self.ratio**2
+        self._c = self._k2 / (1.0 + self._k2)
+
+    def _forward(self, u):
+        self.check_dim(u.shape[-1])
+        r, phi = concentric_map(u)
+        cs = self._c * r * r
+        radius = torch.sqrt(cs / (1.0 - cs) / self._k2).clamp(max=inner_radius(u.dtype))
+        radius = torch.where(r < 0, -radius, radius)
+        return torch.stack((radius * torch.cos(phi), radius * torch.sin(phi)), dim=-1)
+
+    def _falloff(self, x):
+        return 1.0 + self._k2 * (x * x).sum(-1)
+
+    def _log_abs_det_jacobian(self, u, x):
+        return torch.log(self.weight(u, x))
+
+    def weight(self, u, x):
+        falloff = self._falloff(x)
+        return (math.pi * self._c / self._k2) * falloff * falloff
+
+    def _log_density(self, x):
+        return math.log(self._k2 / (math.pi * self._c)) - 2.0 * torch.log(self._falloff(x))
