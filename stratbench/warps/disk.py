@@ -37,7 +37,22 @@ def concentric_map(u: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return r.clamp(-limit, limit), phi
 
 
-class ConcentricDisk(Warp):
+class _UniformDisk(Warp):
+    """The uniform density 1/pi on the unit disk (weight pi), whatever the map."""
+
+    codomain = UNIT_DISK
+
+    def _log_abs_det_jacobian(self, u, x):
+        return batch_zeros(u, _LOG_PI)
+
+    def weight(self, u, x):
+        return batch_zeros(u, math.pi)
+
+    def _log_density(self, x):
+        return batch_zeros(x, -_LOG_PI)
+
+
+class ConcentricDisk(_UniformDisk):
     """Uniform density 1/pi on the unit disk by the Shirley-Chiu concentric map (keeps strata).
 
     The square ``[0, 1]^2`` is recentred to ``[-1, 1]^2`` and each concentric square ring is
@@ -56,24 +71,13 @@ class ConcentricDisk(Warp):
     tensor([3.1416, 3.1416], dtype=torch.float64)
     """
 
-    codomain = UNIT_DISK
-
     def _forward(self, u):
         self.check_dim(u.shape[-1])
         r, phi = concentric_map(u)
         return torch.stack((r * torch.cos(phi), r * torch.sin(phi)), dim=-1)
 
-    def _log_abs_det_jacobian(self, u, x):
-        return batch_zeros(u, _LOG_PI)
 
-    def weight(self, u, x):
-        return batch_zeros(u, math.pi)
-
-    def _log_density(self, x):
-        return batch_zeros(x, -_LOG_PI)
-
-
-class PolarDisk(Warp):
+class PolarDisk(_UniformDisk):
     """Uniform density 1/pi on the unit disk by polar coordinates r = sqrt(u1), phi = 2 pi u2.
 
     Exact and simple, but it distorts strata: a cell of ``u_1`` width ``1/M`` next to 0 maps to
@@ -89,8 +93,6 @@ class PolarDisk(Warp):
     tensor([[3.0616e-17, 5.0000e-01]], dtype=torch.float64)
     """
 
-    codomain = UNIT_DISK
-
     def _forward(self, u):
         self.check_dim(u.shape[-1])
         u = open_unit_interval(u)
@@ -98,14 +100,6 @@ class PolarDisk(Warp):
         phi = (2.0 * math.pi) * u[..., 1]
         return torch.stack((r * torch.cos(phi), r * torch.sin(phi)), dim=-1)
 
-    def _log_abs_det_jacobian(self, u, x):
-        return batch_zeros(u, _LOG_PI)
-
-    def weight(self, u, x):
-        return batch_zeros(u, math.pi)
-
-    def _log_density(self, x):
-        return batch_zeros(x, -_LOG_PI)
 
 
 class IrradianceDisk(Warp):
