@@ -1,0 +1,180 @@
+"""The ``stratbench`` command: a thin layer over :func:`stratbench.run_experiment`.
+
+Subcommands: ``run CONFIG [--out DIR] [--force | --resume]``, ``validate CONFIG``, ``list``,
+``report DIR``, and ``bench`` (:mod:`stratbench.bench`). Exit status 0 on success, 2 for a bad config or bad arguments (the message
+names the key), 1 for a failure while running, 130 when interrupted (Ctrl-C; finished cells
+are kept, ``--resume`` completes the run).
+
+Adding a subcommand is one entry in :data:`SUBCOMMANDS`: its name maps to
+``(help, add_arguments(parser), handler(args) -> exit status)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import os
+import sys
+import traceback
+from pathlib import Path
+from typing import Callable
+
+from .errors import ConfigError
+from .results import ResultsError
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: set to print the traceback of a failure while running
+DEBUG_ENV = "STRATBENCH_DEBUG"
+
+
+class UsageError(Exception):
+    """A bad config, argument or result directory: exit status 2."""
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
+def _add_run(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("config", help="experiment config (YAML)")
+    parser.add_argument("--out", metavar="DIR",
+                        help="result directory (default: results/<experiment name>/)")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--force", action="store_true", help="overwrite existing results")
+    again.add_argument("--resume", action="store_true",
+                       help="complete an interrupted run in DIR (same config, same numbers)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .experiment import load_config, run_experiment
+
+    experiment = load_config(args.config)
+    out = Path(args.out) if args.out else Path("results") / experiment.name
+    result = run_experiment(experiment, out, force=args.force, resume=args.resume,
+                            progress=not args.no_progress)
+    verdicts = result.fits["verdict"].value_counts()
+    summary = ", ".join(f"{count} {verdict}" for verdict, count in verdicts.items())
+    print(f"{experiment.name}: {len(result.cells)} cells, {len(result.fits)} fits ({summary}) "
+          f"-> {out}/")
+    print(f"report: {out / 'report.md'}")
+    return EXIT_OK
+
+
+def _add_validate(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("config", help="experiment config (YAML)")
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from .experiment import expand_cells, load_config
+
+    experiment = load_config(args.config)
+    cells = expand_cells(experiment)
+    print(f"{args.config}: valid; experiment {experiment.name!r}, {len(cells)} cells of "
+          f"{experiment.trials} trials")
+    return EXIT_OK
+
+
+def _signature(params: dict[str, inspect.Parameter], hidden: tuple[str, ...] = ()) -> str:
+    shown = []
+    for name, param in params.items():
+        if name in hidden:
+            continue
+        default = "" if param.default is inspect.Parameter.empty else f"={param.default!r}"
+        shown.append(f"{name}{default}")
+    return ", ".join(shown)
+
+
+def _add_list(parser: argparse.ArgumentParser) -> None:
+    pass
+
+
+def _list(args: argparse.Namespace) -> int:
+    from . import integrands, samplers, warps
+
+    sections = (("layouts", samplers.registry, ()), ("integrands", integrands.registry, ("dim",)),
+                ("warps", warps.registry, ()))
+    for title, registry, hidden in sections:
+        print(f"{title}:")
+        for name in registry.names():
+            print(f"  {name}({_signature(registry.parameters(name), hidden)})")
+            summary = registry.summary(name)
+            if summary:
+                print(f"      {summary}")
+        if title == "warps":
+            print("  default\n      each integrand's own domain's uniform warp (the default)")
+        print()
+    return EXIT_OK
+
+
+def _add_report(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dir", help="result directory of a finished run")
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    try:
+        path = write_report(args.dir)
+    except FileNotFoundError as exc:
+        raise UsageError(str(exc)) from None
+    print(f"report: {path}")
+    return EXIT_OK
+
+
+Handler = Callable[[argparse.Namespace], int]
+#: name -> (help, add_arguments, handler); extend to add a subcommand
+SUBCOMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], Handler]] = {
+    "run": ("run an experiment config and write its results", _add_run, _run),
+    "validate": ("check a config in full without running it", _add_validate, _validate),
+    "list": ("list layouts, integrands and warps with their parameters", _add_list, _list),
+    "report": ("recompute report.md and plots from stored tables", _add_report, _report),
+}
+
+
+def _bench() -> dict:
+    """The ``bench`` subcommand of :mod:`stratbench.bench`, where that package is present."""
+    try:
+        from . import bench
+    except ImportError:
+        return {}
+    return {"bench": (bench.HELP, bench.add_arguments, bench.run)}
+
+
+SUBCOMMANDS.update(_bench())
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand of :data:`SUBCOMMANDS`."""
+    parser = argparse.ArgumentParser(
+        prog="stratbench",
+        description="Measure how stratified layouts reduce Monte Carlo variance.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (help_text, add_arguments, handler) in SUBCOMMANDS.items():
+        sub = commands.add_parser(name, help=help_text, description=help_text)
+        add_arguments(sub)
+        sub.set_defaults(handler=handler)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``stratbench`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)  # exits with status 2 on bad arguments
+    try:
+        return args.handler(args)
+    except (ConfigError, ResultsError, UsageError) as exc:
+        _say(f"stratbench {args.command}: {exc}")
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        _say(f"stratbench {args.command}: interrupted; finished cells are kept "
+             f"(complete the run with --resume)")
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a failure while running: message, not traceback
+        if os.environ.get(DEBUG_ENV):
+            traceback.print_exc()
+        _say(f"stratbench {args.command}: {type(exc).__name__}: {exc}")
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())
