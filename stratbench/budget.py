@@ -36,6 +36,15 @@ def parse_bytes(value: int | float | str) -> int:
     return int(number)
 
 
+def format_bytes(count: float) -> str:
+    """``1536`` -> ``"1.5 KiB"``."""
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if count < 1024 or unit == "GiB":
+            return f"{count:.0f} B" if unit == "B" else f"{count:.1f} {unit}"
+        count /= 1024
+    return f"{count:.1f} GiB"
+
+
 def trial_bytes(n: int, dim: int, point_dim: int, itemsize: int) -> int:
     """Estimated peak bytes one trial occupies while it is evaluated."""
     return n * (dim + point_dim + _COPIES) * max(itemsize, 8)
@@ -48,7 +57,7 @@ def block_trials(n: int, dim: int, point_dim: int, itemsize: int, budget: int) -
     per_trial = trial_bytes(n, dim, point_dim, itemsize)
     if per_trial > budget:
         raise StratbenchValueError(
-            f"one trial of n={n} in dim {dim} needs about {per_trial / 2**20:.1f} MiB, more than "
-            f"the memory budget of {budget / 2**20:.1f} MiB; raise memory_budget or lower n"
+            f"one trial of n={n} in dim {dim} needs about {format_bytes(per_trial)}, more than "
+            f"the memory budget of {format_bytes(budget)}; raise memory_budget or lower n"
         )
     return max(1, min(BLOCK_ELEMENTS // (n * dim), budget // per_trial, 4096))

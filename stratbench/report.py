@@ -39,7 +39,7 @@ FIT_COLUMNS = [
     "confidence", "expected", "verdict", "halving_factor", "fitted_halving_factor",
     "asymptotic_slope", "asymptotic_stderr", "asymptotic_ci_low", "asymptotic_ci_high",
     "asymptotic_n_min", "asymptotic_n_max", "asymptotic_verdict", "pre_asymptotic",
-    "cost_exponent", "max_share",
+    "cost_exponent", "max_share", "tail_index", "tail_variance",
 ]
 #: pixel-coverage picture: n = M^2 dots into M x M pixels, averaged over this many point sets
 PIXELS_M, PIXELS_TRIALS = 16, 200
@@ -97,6 +97,8 @@ def fit_group(group: pd.DataFrame) -> dict:
         "smoothness": first["smoothness"], "points": int(group["n"].nunique()),
         "confidence": 0.95, "expected": expected, "halving_factor": halving_factor(expected),
         "max_share": float(group["max_share"].max()),
+        "tail_index": float(first["tail_index"]) if "tail_index" in group else math.nan,
+        "tail_variance": first["tail_variance"] if "tail_variance" in group else None,
         **_nan_fit(), **_nan_fit("asymptotic_"),
         "n_min": int(group["n"].min()), "n_max": int(group["n"].max()),
     }
@@ -306,11 +308,20 @@ def render_markdown(manifest: dict, cells: pd.DataFrame, fits: pd.DataFrame,
         "Verdicts compare the 95% interval with the expected slope (THEORY.md): consistent, "
         "faster (steeper than theory) or slower. A warped integrand is expected to keep the "
         f"integrand's own smoothness class. Groups with fewer than {MIN_POINTS} distinct N are "
-        "not fitted; a group whose f(T(u))/p(T(u)) has a tail index below 2 (Hill's estimator, "
-        "99.99% interval: the variance is infinite) is reported as such instead of with a "
-        "slope.", "",
+        "not fitted; a group whose h = f(T(u))/p(T(u)) may be unbounded and has a tail index "
+        "below 2 (Hill's estimator, 99.99% interval: the variance is infinite) is reported as "
+        "such instead of with a slope.", "",
         _markdown(_slope_rows(fits)), "",
     ]
+    heavy = fits[(fits["tail_index"] < 2) & (fits["tail_variance"] == "finite")]
+    if len(heavy):
+        lines += ["Heavy-tailed samples of a bounded h (finite variance, but the sampled tail "
+                  "index is below 2, so variance estimates settle slowly and the slopes are "
+                  "pre-asymptotic):", ""]
+        lines += [f"- {f['integrand_label']}, dim {int(f['dim'])}, {f['warp_label']}: tail "
+                  f"index {f['tail_index']:.2f}"
+                  for _, f in heavy.drop_duplicates(["integrand_label", "dim", "warp_label"]).iterrows()]
+        lines.append("")
     pre = fits[fits["pre_asymptotic"].fillna(False).astype(bool)]
     if len(pre):
         lines += ["Pre-asymptotic ranges (N left out of the asymptotic fit):", ""]

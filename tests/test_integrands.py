@@ -70,7 +70,8 @@ CASES: dict[str, list[Case]] = {
                          Case(3, skip=INFINITE_VARIANCE)],
     "sum_squared": [Case(1), Case(3), Case(5)],
     "sum_exp": [Case(1), Case(3), Case(6)],  # additive
-    "product_exp": [Case(1), Case(2), Case(3), Case(6)],
+    "product_exp": [Case(1), Case(2), Case(3), Case(6), Case(2, {"offset": 1e8}),
+                    Case(1, {"offset": -2.0})],
     "pixel_edge": [Case(2), Case(2, {"angle": 2.2, "offset": -0.4}),
                    Case(2, {"angle": -0.2, "offset": 0.45})],
     "pixel_disk": [Case(2), Case(2, {"center": [0.1, 0.8], "radius": 0.6}),
@@ -599,6 +600,8 @@ BAD = [
     ("sum_squared", 2, {"scale": 1.0}, TypeError, "scale"),
     ("sum_exp", 1.5, {}, TypeError, "dim"),
     ("product_exp", 0, {}, ValueError, "dim"),
+    ("product_exp", 2, {"offset": float("nan")}, ValueError, "offset"),
+    ("product_exp", 2, {"offset": "big"}, TypeError, "offset"),
     ("pixel_edge", 2, {"offset": 1.0}, ValueError, "offset"),
     ("pixel_edge", 2, {"angle": float("inf")}, ValueError, "angle"),
     ("pixel_edge", 3, {}, ValueError, "dim"),

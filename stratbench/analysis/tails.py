@@ -1,9 +1,12 @@
 """Heavy tails: is the variance of f(T(u)) / p(T(u)) finite at all?
 
 A slope fit of the variance means nothing when the variance is infinite (``singular_product``
-with alpha >= 1/2 under plain sampling). The diagnostic estimates the tail index a of
-h = f(T(u)) / p(T(u)) under uniform u, P(|h - median| > t) ~ t^-a, with Hill's estimator on
-the largest values of many independent points; Var h is finite iff a > 2.
+with alpha >= 1/2 under plain sampling). Where f and the warp's weight 1/p are both known to
+be bounded, h = f(T(u)) / p(T(u)) is bounded and its variance finite, whatever a sample's tail
+looks like (a sharp Genz peak, the corner peak in 10 dimensions: their top values look like a
+power law over the sampled range, but stop at max |h|). Otherwise the diagnostic estimates the
+tail index a of h under uniform u, P(|h - median| > t) ~ t^-a, with Hill's estimator on the
+largest values of many independent points; Var h is finite iff a > 2.
 """
 
 from __future__ import annotations
@@ -34,7 +37,10 @@ class TailEstimate:
     k : int
         Order statistics used.
     variance : str
-        "finite" (the interval lies above 2), "infinite" (below 2) or "undecided".
+        "finite" (h is bounded, or the interval lies above 2), "infinite" (the interval lies
+        below 2) or "undecided".
+    bounded : bool or None
+        Whether h is known to be bounded (f and 1/p both are); None: unknown.
     """
 
     index: float
@@ -42,10 +48,13 @@ class TailEstimate:
     ci_high: float
     k: int
     variance: str
+    bounded: bool | None = None
 
 
-def hill_tail_index(values: torch.Tensor, k: int | None = None) -> TailEstimate:
-    """Hill's estimator on the ``k`` largest of ``|values - median|`` (default k = sqrt(count))."""
+def hill_tail_index(values: torch.Tensor, k: int | None = None, *, bounded: bool | None = None) -> TailEstimate:
+    """Hill's estimator on the ``k`` largest of ``|values - median|`` (default k = sqrt(count));
+    ``bounded=True`` (values known to be bounded) makes the variance verdict "finite".
+    """
     x = values.reshape(-1).to(torch.float64)
     x = (x - x.median()).abs()
     count = x.numel()
@@ -63,8 +72,11 @@ def hill_tail_index(values: torch.Tensor, k: int | None = None) -> TailEstimate:
     width = z / math.sqrt(k)
     low = index * max(0.0, 1 - width)
     high = index * (1 + width)
-    verdict = "finite" if low > 2 else "infinite" if high < 2 else "undecided"
-    return TailEstimate(float(index), float(low), float(high), k, verdict)
+    if bounded or low > 2:
+        verdict = "finite"
+    else:
+        verdict = "infinite" if high < 2 else "undecided"
+    return TailEstimate(float(index), float(low), float(high), k, verdict, bounded)
 
 
 def integrand_tail(integrand, *, dim: int, warp=None, seed: int = 0, points: int = 2**20) -> TailEstimate:
@@ -80,4 +92,5 @@ def integrand_tail(integrand, *, dim: int, warp=None, seed: int = 0, points: int
     x = density.forward(u)
     h = f(x) if density.is_identity else f(x) * density.weight(u, x)
     h = h[torch.isfinite(h)]
-    return hill_tail_index(h)
+    bounded = None if f.bounded is None else bool(f.bounded and density.bounded_weight)
+    return hill_tail_index(h, bounded=bounded)

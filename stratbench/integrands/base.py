@@ -40,6 +40,9 @@ class Integrand(ABC):
     #: whether f is a sum of one-dimensional functions (Latin rows then remove all variance
     #: but the 1D stratification error: slope -3 for smooth f)
     additive: ClassVar[bool] = False
+    #: whether |f| is bounded on the domain (None: unknown); a bounded f(T(u)) / p(T(u)) has
+    #: a finite variance whatever its sample tail looks like
+    bounded: ClassVar[bool | None] = True
     #: dimensions the integrand is defined for (None: any dim >= 1)
     fixed_dim: ClassVar[int | None] = None
 
@@ -96,6 +99,7 @@ class CallableIntegrand(Integrand):
     """Wraps any callable ``x[..., dim] -> [...]`` on the unit cube (no exact value)."""
 
     nonnegative = False
+    bounded = None
 
     def __init__(self, function, dim: int, exact: float | None = None, smoothness: str = "smooth"):
         super().__init__(dim)

@@ -175,6 +175,7 @@ class SingularProduct(Integrand):
         self.alpha = real(alpha, "alpha", self.name, high=1.0, high_open=True)
         if self.alpha == 0.0 or self.alpha <= -1.0:
             self.smoothness = "smooth"  # type: ignore[misc]
+        self.bounded = self.alpha <= 0.0  # x^-alpha blows up at 0 for alpha > 0
 
     def _evaluate(self, x):
         return ((1.0 - self.alpha) * x.pow(-self.alpha)).prod(-1)
@@ -232,22 +233,31 @@ class SumExp(Integrand):
 
 
 class ProductExp(Integrand):
-    """Product exponential: f(x) = prod exp(x_i) = exp(sum x_i), smooth (the quick-run case).
+    """Product exponential: f(x) = prod exp(x_i) + offset, smooth (the quick-run case).
 
     Parameters
     ----------
     dim : int
         Dimension of the unit cube.
+    offset : float
+        A constant added to f (default 0); a large one (1e8) tests that means and variances
+        do not lose the small part to cancellation.
 
     Notes
     -----
-    I = (e - 1)^d.
+    I = (e - 1)^d + offset.
     """
 
     smoothness = "smooth"
 
+    def __init__(self, dim: int, offset: float = 0.0):
+        super().__init__(dim)
+        self.offset = real(offset, "offset", "product_exp")
+        self.nonnegative = self.offset >= 0  # a negative offset can make f change sign
+
     def _evaluate(self, x):
-        return torch.exp(x.sum(-1))
+        values = torch.exp(x.sum(-1))
+        return values + self.offset if self.offset else values
 
     def _exact(self):
-        return math.expm1(1.0) ** self.dim
+        return math.expm1(1.0) ** self.dim + self.offset

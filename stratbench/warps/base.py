@@ -28,6 +28,8 @@ class Warp(ABC):
 
     name: ClassVar[str] = "warp"
     codomain: ClassVar[Domain] = CUBE
+    #: whether weight = 1/p is bounded on the cube (then a bounded f keeps h = f w bounded)
+    bounded_weight: ClassVar[bool] = True
     #: x = u and weight 1 (the engine then skips the multiplication)
     is_identity: ClassVar[bool] = False
 

@@ -73,6 +73,8 @@ class CosineHemisphere(Warp):
     """
 
     codomain = HEMISPHERE
+    #: pi / cos(theta) grows without bound towards the horizon
+    bounded_weight = False
 
     def _forward(self, u):
         self.check_dim(u.shape[-1])

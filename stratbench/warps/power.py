@@ -52,6 +52,7 @@ class Power(Warp):
                 f"otherwise), got {alpha!r}"
             )
         self.alpha = alpha
+        self.bounded_weight = alpha >= 0.0  # x^alpha / (1 - alpha) grows at 0 when alpha < 0
         self._exponent = 1.0 / (1.0 - alpha)
         self._log_norm = math.log1p(-alpha)  # log(1 - alpha)
 

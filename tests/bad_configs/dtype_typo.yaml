@@ -1,0 +1,11 @@
+# expect: dtype
+name: broken
+seed: 1
+trials: 20
+dims: [2]
+ns: [16, 64]
+integrands:
+  - name: genz_gaussian
+layouts:
+  - name: jittered
+dtype: float46

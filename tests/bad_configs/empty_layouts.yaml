@@ -1,0 +1,9 @@
+# expect: layouts
+name: broken
+seed: 1
+trials: 20
+dims: [2]
+ns: [16, 64]
+integrands:
+  - name: genz_gaussian
+layouts: []

@@ -1,0 +1,10 @@
+# expect: dims[0]
+name: broken
+seed: 1
+trials: 20
+dims: [2.5]
+ns: [16, 64]
+integrands:
+  - name: genz_gaussian
+layouts:
+  - name: jittered

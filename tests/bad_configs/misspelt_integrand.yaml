@@ -1,0 +1,10 @@
+# expect: integrands[0].name
+name: broken
+seed: 1
+trials: 20
+dims: [2]
+ns: [16, 64]
+integrands:
+  - name: genz_gausian
+layouts:
+  - name: jittered

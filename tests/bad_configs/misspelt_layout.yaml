@@ -1,0 +1,10 @@
+# expect: layouts[0].name
+name: broken
+seed: 1
+trials: 20
+dims: [2]
+ns: [16, 64]
+integrands:
+  - name: genz_gaussian
+layouts:
+  - name: jitterd

@@ -1,0 +1,11 @@
+# expect: integrands[0].a
+name: broken
+seed: 1
+trials: 20
+dims: [2]
+ns: [16, 64]
+integrands:
+  - name: genz_gaussian
+    a: .inf
+layouts:
+  - name: jittered

@@ -1,0 +1,13 @@
+# expect: warps[0].alpha
+name: broken
+seed: 1
+trials: 20
+dims: [2]
+ns: [16, 64]
+integrands:
+  - name: genz_gaussian
+layouts:
+  - name: jittered
+warps:
+  - name: power
+    alpha: 1.5
