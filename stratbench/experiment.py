@@ -239,6 +239,7 @@ def _open_results(store: ResultDir, experiment: Experiment, cells: list[Cell], *
             raise ResultsError(
                 f"cannot resume {store.root}: its config differs from this one in "
                 f"{', '.join(changed)}; run with --force to start again, or --out elsewhere")
+        store.remove_temporaries()
         stored["resumed"] = [*stored.get("resumed", []),
                              {"at": now(), "git": git_state(), "versions": package_versions()}]
         keys = {cell.id: cell.key for cell in cells}

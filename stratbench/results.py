@@ -162,6 +162,15 @@ class ResultDir:
         for folder, pattern in ((CELLS_DIR, "*.json"), (PLOTS_DIR, "*.png")):
             for file in self.path(folder).glob(pattern):
                 file.unlink()
+        self.remove_temporaries()
+
+    def remove_temporaries(self) -> int:
+        """Delete temporary files a killed writer left behind (never a finished file);
+        returns how many there were."""
+        stale = [*self.root.glob(".*.tmp"), *self.path(CELLS_DIR).glob(".*.tmp")]
+        for file in stale:
+            file.unlink(missing_ok=True)
+        return len(stale)
 
     def read_manifest(self) -> dict[str, Any] | None:
         """The stored manifest, or None if there is none."""

@@ -203,3 +203,27 @@ def test_interrupted_run_keeps_its_cells_and_resumes(tmp_path, slow_reference):
     resumed = stratbench("run", config, "--out", out, "--resume", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     _assert_same_estimates(out, slow_reference)
+
+
+def test_run_killed_from_outside_keeps_whole_cells_and_resumes(tmp_path, slow_reference):
+    """SIGKILL at an arbitrary moment: every stored cell file is complete JSON (writes are
+    atomic), leftovers are only temporaries, and --resume removes them and finishes."""
+    config = write(tmp_path / "slow.yaml", SLOW)
+    out = tmp_path / "out"
+    run = subprocess.Popen([sys.executable, "-m", "stratbench", "run", str(config), "--out",
+                            str(out)], cwd=tmp_path, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list((out / "cells").glob("*.json"))) < 2 and run.poll() is None:
+        assert time.monotonic() < deadline, "no cell was written"
+        time.sleep(0.005)
+    run.kill()
+    run.communicate(timeout=60)
+    assert run.returncode == -signal.SIGKILL
+    for cell in (out / "cells").glob("*.json"):
+        json.loads(cell.read_text())
+    assert not (out / "cells.csv").exists()
+    resumed = stratbench("run", config, "--out", out, "--resume", cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert not list(out.rglob("*.tmp"))
+    _assert_same_estimates(out, slow_reference)
