@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import re
+import sys
 
 from .errors import StratbenchTypeError, StratbenchValueError
 
@@ -61,3 +64,28 @@ def block_trials(n: int, dim: int, point_dim: int, itemsize: int, budget: int) -
             f"the memory budget of {format_bytes(budget)}; raise memory_budget or lower n"
         )
     return max(1, min(BLOCK_ELEMENTS // (n * dim), budget // per_trial, 4096))
+
+
+#: glibc's ``mallopt`` parameter number for the mmap threshold
+_M_MMAP_THRESHOLD = -3
+#: allocations at least this large are mapped and unmapped directly (returned to the OS)
+MMAP_THRESHOLD = 4 * 2**20
+
+
+@functools.lru_cache(maxsize=1)
+def return_large_blocks_to_the_os() -> bool:
+    """Fix glibc's mmap threshold at :data:`MMAP_THRESHOLD` (once per process; Linux only).
+
+    By default glibc raises the threshold each time a mapped block is freed, so the engine's
+    per-block temporaries of a few MB end up in per-thread heaps that fragment and never
+    shrink: the resident set of a long run creeps upwards (0.3 -> 3 GiB over 1000 trials of
+    n = 2^20 in dim 8). With a fixed threshold they are unmapped when freed and the peak stays
+    near two blocks' working set. Returns whether the setting took effect.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        return bool(libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD))
+    except (OSError, AttributeError):
+        return False

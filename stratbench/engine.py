@@ -11,7 +11,7 @@ import torch
 from . import integrands as _integrands
 from . import samplers as _samplers
 from . import warps as _warps
-from .budget import DEFAULT_MEMORY_BUDGET, block_trials, parse_bytes
+from .budget import DEFAULT_MEMORY_BUDGET, block_trials, parse_bytes, return_large_blocks_to_the_os
 from .errors import NonFiniteValueError, StratbenchTypeError, StratbenchValueError
 from .integrands import Integrand
 from .samplers import Sampler
@@ -102,9 +102,19 @@ def row_sums(values: torch.Tensor) -> torch.Tensor:
     return torch.stack([row.sum() for row in chunks])
 
 
-def _first_bad(values: torch.Tensor) -> tuple[int, int]:
-    bad = (~torch.isfinite(values)).nonzero()[0]
-    return int(bad[0]), int(bad[1])
+def _non_finite(values, u, x, first, f, layout, density, dim, n) -> NonFiniteValueError:
+    """The error for a block whose values (or their sum) are not finite, naming the first bad
+    trial and point."""
+    where = f"integrand {f.name} (layout {layout.name}, warp {density.name}, dim {dim}, n {n})"
+    bad = (~torch.isfinite(values)).nonzero()
+    if not len(bad):
+        return NonFiniteValueError(f"{where}: the sum of finite values overflowed in trial "
+                                   f"{first}..{first + len(values) - 1}")
+    t, i = int(bad[0, 0]), int(bad[0, 1])
+    return NonFiniteValueError(
+        f"{where} gave {values[t, i].item()} in trial {first + t} at point {i}: "
+        f"u = {u[t, i].tolist()}, x = {x[t, i].tolist()}"
+    )
 
 
 def run_trials(
@@ -174,6 +184,7 @@ def run_trials(
         raise StratbenchTypeError(f"dtype must be torch.float32 or torch.float64, got {dtype}")
     layout.check(n, dim)
     budget = parse_bytes(memory_budget)
+    return_large_blocks_to_the_os()
     itemsize = torch.empty((), dtype=dtype).element_size()
     block = block_trials(n, dim, f.point_dim, itemsize, budget)
     device = torch.device(device)
@@ -184,16 +195,12 @@ def run_trials(
         u = layout.sample_streams(n, dim, generators, dtype).to(device)
         x = density.forward(u)
         values = f(x) if density.is_identity else f(x) * density.weight(u, x)
-        if not bool(torch.isfinite(values).all()):
-            t, i = _first_bad(values)
-            raise NonFiniteValueError(
-                f"integrand {f.name} (layout {layout.name}, warp {density.name}, dim {dim}, "
-                f"n {n}) gave {values[t, i].item()} in trial {first + t} at point {i}: "
-                f"u = {u[t, i].tolist()}, x = {x[t, i].tolist()}"
-            )
         values = values.to(torch.float64).cpu()
         shift = values[:, :1]  # summing h - h[0] keeps f + 1e8 exact to rounding of h itself
-        return shift[:, 0] + row_sums(values - shift) / n
+        sums = row_sums(values - shift)
+        if not bool(torch.isfinite(sums).all()):  # NaN and inf reach the sums: scan only then
+            raise _non_finite(values, u, x, first, f, layout, density, dim, n)
+        return shift[:, 0] + sums / n
 
     starts = range(0, trials, block)
     start = time.perf_counter()

@@ -25,13 +25,19 @@ def cell_corners(counts: tuple[int, ...], per_cell: int = 1) -> torch.Tensor:
     return corners.repeat_interleave(per_cell, dim=0) if per_cell > 1 else corners
 
 
+@functools.lru_cache(maxsize=64)
+def _scaled_corners(counts: tuple[int, ...], per_cell: int) -> tuple[torch.Tensor, torch.Tensor]:
+    scale = 1.0 / torch.tensor(counts, dtype=torch.float64)
+    return cell_corners(counts, per_cell) * scale, scale
+
+
 def jitter_cells(counts: tuple[int, ...], per_cell: int, generators: list[torch.Generator]) -> torch.Tensor:
     """``per_cell`` uniform points in each cell of the grid with ``counts[i]`` cells on axis i,
     one set per generator: float64 ``(len(generators), per_cell * prod(counts), len(counts))``.
     """
-    corners = cell_corners(tuple(counts), per_cell)
-    offsets = uniform_streams(generators, corners.shape[0], len(counts))
-    return offsets.add_(corners).div_(torch.tensor(counts, dtype=torch.float64))
+    lower, scale = _scaled_corners(tuple(counts), per_cell)
+    offsets = uniform_streams(generators, lower.shape[0], len(counts))
+    return torch.addcmul(lower, offsets, scale, out=offsets)  # corner + offset / count, one pass
 
 
 def latin_rows(n: int, generators: list[torch.Generator]) -> torch.Tensor:

@@ -47,11 +47,19 @@ def cmj_points(n: int, pattern: torch.Tensor, jitter: torch.Tensor, aspect: floa
     p = pattern.view(-1, 1)
     sx = kensler_permute(torch.arange(m).view(1, -1), m, (p * 0xA511E9B3) & MASK32)
     sy = kensler_permute(torch.arange(q).view(1, -1), q, (p * 0x63D83595) & MASK32)
+    scale = 1.0 / (m * q)
+    if m * q == n:  # a full grid: rows and columns broadcast, no gathers
+        grid = jitter.view(-1, q, m, 2)
+        grid[..., 0].add_(sy.to(torch.float64).unsqueeze(2)).mul_(scale).add_(
+            torch.arange(m, dtype=torch.float64) / m)
+        grid[..., 1].add_(sx.to(torch.float64).unsqueeze(1)).mul_(scale).add_(
+            (torch.arange(q, dtype=torch.float64) / q).unsqueeze(1))
+        return jitter
     column_start, row_start, column, row = _cell_starts(n, m)
     jitter[..., 0].add_(sy.to(torch.float64)[:, row])
     jitter[..., 1].add_(sx.to(torch.float64)[:, column])
-    jitter[..., 0] = torch.add(column_start, jitter[..., 0], alpha=1.0 / (q * m))
-    jitter[..., 1] = torch.add(row_start, jitter[..., 1], alpha=1.0 / (m * q))
+    jitter[..., 0] = torch.add(column_start, jitter[..., 0], alpha=scale)
+    jitter[..., 1] = torch.add(row_start, jitter[..., 1], alpha=scale)
     return jitter
 
 

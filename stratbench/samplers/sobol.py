@@ -100,17 +100,21 @@ class Sobol(Sampler):
         sets = len(generators)
         directions = direction_numbers(dim)[:, :m]
         lowers, shifts = [], []
-        fill = torch.empty(sets, n, dim, dtype=torch.float64)
+        # the fill below the last digit: 24 random bits under 30 digits cover float64's 53
+        fill = torch.empty(sets, n, dim, dtype=torch.float32)
         for generator, row in zip(generators, fill):
             if self.scramble == "lms":
                 lowers.append(random_lower_triangular(dim, generator))
             shifts.append(torch.randint(0, 2**BITS, (1, dim), generator=generator, dtype=torch.int64))
-            torch.rand(n, dim, generator=generator, dtype=torch.float64, out=row)
+            torch.rand(n, dim, generator=generator, dtype=torch.float32, out=row)
         if lowers and m:
             scrambled = linear_matrix_scramble(directions, torch.stack(lowers))
         else:
             scrambled = directions.unsqueeze(0).expand(sets, dim, m)
-        words = torch.stack(shifts)
-        for j in range(m):
-            words = torch.cat([words, words ^ scrambled[:, :, j].unsqueeze(1)], dim=1)
-        return fill.add_(words.to(torch.float64)).mul_(2.0**-BITS)
+        words = torch.empty(sets, n, dim, dtype=torch.int64)
+        words[:, :1] = torch.stack(shifts)
+        for j in range(m):  # XOR doubling: points [2^j, 2^(j+1)) are points [0, 2^j) ^ v_j
+            half = 1 << j
+            torch.bitwise_xor(words[:, :half], scrambled[:, :, j].unsqueeze(1),
+                              out=words[:, half : 2 * half])
+        return words.to(torch.float64).add_(fill).mul_(2.0**-BITS)
