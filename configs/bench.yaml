@@ -1,0 +1,82 @@
+# stratbench bench: speed against error, the RNG bound and peer libraries (issue 6).
+# Run: stratbench bench [--config configs/bench.yaml] [--out results/bench] [--no-memory]
+#      python -m stratbench.bench ...
+# Validated by stratbench.bench.config.BenchConfig (unknown keys are errors).
+# Every comparison is a ratio of medians of interleaved repeats measured in one process.
+
+seed: 0
+threads: null            # torch threads and engine workers; null keeps torch's default
+
+throughput:              # f(x) = prod cos(x_i) against torch.rand, naive torch, numpy, scipy.stats.qmc
+  dim: 4
+  n: 4096                # 2^12: admissible for every layout in dim 4 (jittered 8^4, sobol 2^12)
+  trials: 256
+  repeats: 7
+  warmup: 1
+  layouts: all
+  scipy: true            # LatinHypercube, Sobol (random_base2), Halton looped over the trials
+
+growth:                  # seconds against n, trials and dim; power-law exponents (OLS, 95% CI)
+  layouts: all
+  repeats: 3
+  dim: 4
+  ns: [1024, 2048, 4096, 8192, 16384, 32768, 65536]
+  points_per_call: 524288  # n sweep: trials = points_per_call / n (same work, same blocks)
+  n: 4096                # n of the trials and dim sweeps (rounded per layout and dim)
+  trials: [32, 64, 128, 256, 512]   # from 2 engine blocks upwards
+  dims: [1, 2, 3, 4, 6, 8]
+  dim_trials: 128
+  flag_margin: 0.15      # flag: exponent CI lower bound > expected (1) + flag_margin
+
+precision:               # float32 against float64
+  layouts: [independent, jittered, latin_hypercube, sobol]
+  dim: 4
+  n: 4096
+  trials: 256
+  repeats: 5
+  accuracy_layouts: [independent, jittered]
+  accuracy_n: 16777216   # 2^24 (= 64^4 for jittered)
+  accuracy_trials: 2     # one trial per call, seeds seed..seed+accuracy_trials-1
+  accuracy_memory_budget: 3GiB
+
+memory:                  # peak RSS in a fresh subprocess, run first (skip with --no-memory)
+  enabled: true
+  layout: independent
+  dim: 8
+  n: 1048576             # 2^20; 1000 trials = 8.4e9 coordinates, 67 GB if materialised
+  trials: 1000
+  limit_gib: 1.5
+  timeout_s: 900
+
+efficiency:              # speed against error
+  integrand: product_exp # prod exp(x_i), exact (e - 1)^d
+  layouts: all
+  dims: [2, 4]
+  ns: [256, 1024, 4096, 16384, 65536]
+  trials: 64
+  repeats: 3             # independent seeds: MSE pooled, seconds per trial the median
+  target_relative_rmse: 0.001
+  plot: true             # results/bench/error_vs_time.png (skipped without matplotlib)
+  by_dim:                # where stratification stops paying: jittered / independent, matched time
+    dims: [1, 2, 3, 4, 5, 6, 7, 8]
+    coordinates: [4096, 16384, 65536, 262144, 1048576]  # n*dim per trial; n rounded to M^d
+    min_trials: 32
+    max_trials: 1024
+    max_coordinates: 4194304  # cheaper runs get more trials, up to max_trials
+    times: [0.001, 0.01]      # seconds per trial at which the fitted MSEs are compared
+    threshold: 1.05
+    repeats: 2
+
+targets:                 # seconds ratios (lower is faster) unless named otherwise
+  independent_vs_naive: 0.8
+  independent_vs_raw_rand: 1.5
+  layout_vs_independent:
+    jittered: 1.2
+    latin_hypercube: 2.0
+    multi_jittered: 2.0
+    correlated_multi_jittered: 2.0
+    padded: 2.0
+    sobol: 2.0
+  vs_peer: 0.5           # engine / scipy.stats.qmc or numpy counterpart: at least 2x faster
+  float32_speedup: 1.5
+  float32_relative_difference: 1.0e-6

@@ -1,0 +1,192 @@
+"""``stratbench bench``: speed against error, against the RNG bound and peer libraries.
+
+Parts (each writes its tables into the output folder, atomically):
+
+* ``throughput``: engine points/s per layout on f = prod cos x against ``torch.rand``, a naive
+  torch estimate, numpy and ``scipy.stats.qmc`` looped over trials (``throughput.csv``);
+* ``growth``: seconds against n, trials and dim per layout, fitted exponents with intervals and
+  a flag for layouts that grow faster than they should (``growth.csv``, ``growth_points.csv``);
+* ``precision``: float32 against float64, speed and accuracy at n = 2^24 (``precision.csv``,
+  ``precision_accuracy.csv``);
+* ``memory``: peak RSS of a 8.4e9-coordinate run in a fresh subprocess (``memory.json``);
+* ``efficiency``: 1 / (MSE x seconds) per layout, dim and n, time to a target RMSE, the
+  error-against-time plot, and the dimension where stratification stops paying
+  (``efficiency*.csv``, ``error_vs_time.png``).
+
+``report.md`` (targets with measured figures and pass/miss) and ``manifest.json`` (versions,
+threads, machine, date, config) are rebuilt from the tables after every run.
+
+Entry points: :func:`add_arguments` and :func:`run` for the ``stratbench bench`` subcommand,
+:func:`main` for ``python -m stratbench.bench``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from ..errors import ConfigError
+from . import config as _config
+from ._common import manifest as _manifest
+from ..results import write_json, write_table
+from .report import FILES, write_report
+
+HELP = "measure engine speed against the RNG bound, peer libraries and error (issue 6)"
+DEFAULT_OUT = Path("results") / "bench"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``bench`` options to ``parser``."""
+    parser.add_argument("--config", metavar="YAML",
+                        help="bench settings (default: configs/bench.yaml if present, else "
+                             "built-in defaults)")
+    parser.add_argument("--out", metavar="DIR", default=str(DEFAULT_OUT),
+                        help=f"output folder (default: {DEFAULT_OUT})")
+    parser.add_argument("--parts", default="all",
+                        help="comma-separated subset of " + ",".join(_config.PARTS) +
+                             " (default: all); tables of parts not run are kept")
+    parser.add_argument("--no-memory", action="store_true",
+                        help="skip the memory run (about 1-3 minutes)")
+    parser.add_argument("--quick", action="store_true",
+                        help="tiny sizes for a smoke run (numbers are not meaningful)")
+    parser.add_argument("--threads", type=int, metavar="N",
+                        help="torch threads and engine workers (default: config, else torch's)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def _parts(text: str) -> list[str]:
+    if text.strip() == "all":
+        return list(_config.PARTS)
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    unknown = [p for p in parts if p not in _config.PARTS]
+    if unknown or not parts:
+        raise ConfigError([("--parts", f"unknown part(s) {', '.join(unknown) or text!r}; "
+                                       f"valid: {', '.join(_config.PARTS)}")])
+    return parts
+
+
+def _load_average():
+    try:
+        return list(os.getloadavg())
+    except OSError:
+        return None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the bench parts named by ``args`` and write their results; returns 0.
+
+    Raises :class:`~stratbench.errors.ConfigError` for a bad config or ``--parts`` (the CLI
+    turns it into exit status 2).
+    """
+    import torch
+
+    path = args.config if args.config else _config.default_path()
+    cfg = _config.load(path)
+    if getattr(args, "quick", False):
+        cfg = _config.quick(cfg)
+    parts = _parts(getattr(args, "parts", "all"))
+    if getattr(args, "no_memory", False) and "memory" in parts:
+        parts.remove("memory")
+    threads = args.threads if getattr(args, "threads", None) else cfg.threads
+    if threads:
+        torch.set_num_threads(threads)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    quiet = getattr(args, "quiet", False)
+
+    def say(message):
+        if not quiet:
+            print(f"[bench] {message}", file=sys.stderr, flush=True)
+
+    previous = {}
+    manifest_path = out / FILES["manifest"]
+    if manifest_path.exists():
+        try:
+            previous = json.loads(manifest_path.read_text(encoding="utf-8")).get("parts") or {}
+        except (OSError, ValueError):
+            previous = {}
+    header = _manifest(cfg.model_dump())
+    header.update({"config_path": str(path) if path else None, "quick": bool(getattr(args, "quick", False)),
+                   "load_start": _load_average(), "parts": dict(previous)})
+    seed = cfg.seed
+    start_all = time.perf_counter()
+    for part in parts:
+        say(f"{part} ...")
+        start = time.perf_counter()
+        if part == "throughput":
+            from . import throughput
+
+            write_table(out / FILES["throughput"], throughput.run(cfg.throughput, seed))
+        elif part == "growth":
+            from . import growth
+
+            points, fits = growth.run(cfg.growth, seed)
+            write_table(out / FILES["growth_points"], points)
+            write_table(out / FILES["growth"], fits)
+        elif part == "precision":
+            from . import precision
+
+            speed, accuracy = precision.run(cfg.precision, seed)
+            write_table(out / FILES["precision"], speed)
+            write_table(out / FILES["precision_accuracy"], accuracy)
+        elif part == "memory":
+            from . import memory
+
+            if cfg.memory.enabled:
+                write_json(out / FILES["memory"], memory.run(cfg.memory, seed, threads))
+            else:
+                write_json(out / FILES["memory"], {"skipped": True})
+        elif part == "efficiency":
+            from . import efficiency
+
+            table, fits, points, ratios = efficiency.run(cfg.efficiency, seed)
+            write_table(out / FILES["efficiency"], table)
+            write_table(out / FILES["efficiency_fits"], fits)
+            write_table(out / FILES["efficiency_by_dim_points"], points)
+            write_table(out / FILES["efficiency_by_dim"], ratios)
+            if cfg.efficiency.plot:
+                if not efficiency.plot(table, out / FILES["plot"], cfg.efficiency.target_relative_rmse):
+                    say("matplotlib not installed: error_vs_time.png skipped")
+        seconds = time.perf_counter() - start
+        header["parts"][part] = {"seconds": seconds,
+                                 "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+        say(f"{part}: {seconds:.1f} s")
+    header["load_end"] = _load_average()
+    header["wall_seconds"] = time.perf_counter() - start_all
+    write_json(manifest_path, header)
+    report = write_report(out)
+    say(f"report: {report}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m stratbench.bench``."""
+    parser = argparse.ArgumentParser(prog="python -m stratbench.bench", description=HELP)
+    add_arguments(parser)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m stratbench.bench``: exit 0 on success, 2 on a bad config, 1 on a failure."""
+    args = build_parser().parse_args(argv)
+    try:
+        return run(args)
+    except ConfigError as exc:
+        print(f"stratbench bench: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("stratbench bench: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a failure while running
+        if os.environ.get("STRATBENCH_DEBUG"):
+            raise
+        print(f"stratbench bench: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+
+
+__all__ = ["HELP", "add_arguments", "run", "main", "build_parser"]

@@ -1,0 +1,277 @@
+"""The bench's settings (``configs/bench.yaml``): a small pydantic model, unknown keys refused.
+
+Every section has defaults equal to the committed ``configs/bench.yaml``, so the bench runs
+without a file too. :func:`quick` shrinks a config to smoke-test sizes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from ..errors import ConfigError
+from .growth import FLAG_MARGIN
+
+ALL = "all"
+#: in the order they run (memory first, while this process is small: see bench.memory)
+PARTS = ("memory", "throughput", "growth", "precision", "efficiency")
+
+
+def _layout_names() -> list[str]:
+    from .. import samplers
+
+    return samplers.names()
+
+
+def _check_layouts(value):
+    if value == ALL:
+        return _layout_names()
+    names = _layout_names()
+    for name in value:
+        if name not in names:
+            raise ValueError(f"unknown layout {name!r}; valid: {', '.join(names)}")
+    if len(set(value)) != len(value):
+        raise ValueError("layouts must not repeat")
+    return list(value)
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+    @field_validator("layouts", "accuracy_layouts", check_fields=False)
+    @classmethod
+    def _layouts(cls, value):
+        return _check_layouts(value)
+
+
+class Throughput(_Section):
+    """Engine throughput on f = prod cos x against torch.rand, naive torch, numpy and scipy."""
+
+    dim: int = Field(4, gt=0)
+    n: int = Field(4096, gt=0)
+    trials: int = Field(256, gt=0)
+    repeats: int = Field(7, gt=0)
+    warmup: int = Field(1, ge=0)
+    layouts: list[str] | Literal["all"] = ALL
+    scipy: bool = True
+
+
+
+class Growth(_Section):
+    """Cost against n (constant points per call), trials and dim; power-law exponents."""
+
+    layouts: list[str] | Literal["all"] = ALL
+    repeats: int = Field(3, gt=0)
+    dim: int = Field(4, gt=0)
+    ns: list[int] = [2**k for k in range(10, 17)]
+    points_per_call: int = Field(2**19, gt=0)
+    n: int = Field(4096, gt=0)
+    trials: list[int] = [32, 64, 128, 256, 512]
+    dims: list[int] = [1, 2, 3, 4, 6, 8]
+    dim_trials: int = Field(128, gt=0)
+    #: an exponent is flagged when its CI's lower bound exceeds the expected one by this
+    flag_margin: float = Field(FLAG_MARGIN, gt=0)
+
+
+    @field_validator("ns", "trials", "dims")
+    @classmethod
+    def _positive_list(cls, value):
+        if len(value) < 3 or any(v < 1 for v in value):
+            raise ValueError("needs at least 3 positive values (a fit has 2 parameters)")
+        return sorted(set(value))
+
+
+class Precision(_Section):
+    """float32 against float64: speed per layout, accuracy at a large n."""
+
+    layouts: list[str] | Literal["all"] = ["independent", "jittered", "latin_hypercube", "sobol"]
+    dim: int = Field(4, gt=0)
+    n: int = Field(4096, gt=0)
+    trials: int = Field(256, gt=0)
+    repeats: int = Field(5, gt=0)
+    accuracy_layouts: list[str] | Literal["all"] = ["independent", "jittered"]
+    accuracy_n: int = Field(2**24, gt=0)
+    accuracy_trials: int = Field(2, gt=0)
+    accuracy_memory_budget: str = "3GiB"
+
+
+
+class Memory(_Section):
+    """Peak RSS of one big chunked run in a fresh subprocess."""
+
+    enabled: bool = True
+    layout: str = "independent"
+    dim: int = Field(8, gt=0)
+    n: int = Field(2**20, gt=0)
+    trials: int = Field(1000, gt=0)
+    limit_gib: float = Field(1.5, gt=0)
+    timeout_s: float = Field(900, gt=0)
+
+    @field_validator("layout")
+    @classmethod
+    def _layout(cls, value):
+        return _check_layouts([value])[0]
+
+
+class ByDim(_Section):
+    """Where stratification stops paying: jittered against independent by dim, matched time."""
+
+    dims: list[int] = [1, 2, 3, 4, 5, 6, 7, 8]
+    #: coordinates per trial (n * dim); n = coordinates / dim rounded to jittered's M^d
+    coordinates: list[int] = [2**12, 2**14, 2**16, 2**18, 2**20]
+    min_trials: int = Field(32, gt=1)
+    max_trials: int = Field(1024, gt=1)
+    #: runs cheaper than this many coordinates get more trials (up to max_trials)
+    max_coordinates: int = Field(2**22, gt=0)
+    times: list[float] = [1e-3, 1e-2]
+    threshold: float = Field(1.05, gt=0)
+    repeats: int = Field(2, gt=0)
+
+    @field_validator("dims")
+    @classmethod
+    def _dims(cls, value):
+        if not value or any(v < 1 for v in value):
+            raise ValueError("dims must be positive")
+        return sorted(set(value))
+
+    @field_validator("coordinates")
+    @classmethod
+    def _coordinates(cls, value):
+        if len(value) < 3 or any(v < 1 for v in value):
+            raise ValueError("needs at least 3 positive values")
+        return sorted(set(value))
+
+    @field_validator("times")
+    @classmethod
+    def _times(cls, value):
+        if not value or any(not v > 0 for v in value):
+            raise ValueError("times must be positive seconds per trial")
+        return list(value)
+
+
+class Efficiency(_Section):
+    """Work-normalised efficiency from sweep rows, time to a target RMSE, and the by-dim claim."""
+
+    integrand: str = "product_exp"
+    layouts: list[str] | Literal["all"] = ALL
+    dims: list[int] = [2, 4]
+    ns: list[int] = [256, 1024, 4096, 16384, 65536]
+    trials: int = Field(64, gt=1)
+    repeats: int = Field(3, gt=0)
+    #: target RMSE relative to |exact| for the time-to-target column
+    target_relative_rmse: float = Field(1e-3, gt=0)
+    plot: bool = True
+    by_dim: ByDim = ByDim()
+
+
+    @field_validator("ns")
+    @classmethod
+    def _ns(cls, value):
+        if len(value) < 3 or any(v < 1 for v in value):
+            raise ValueError("needs at least 3 positive values")
+        return sorted(set(value))
+
+
+class Targets(_Section):
+    """The issue's targets: ratios of seconds (lower is faster) unless named otherwise."""
+
+    independent_vs_naive: float = 0.8
+    independent_vs_raw_rand: float = 1.5
+    layout_vs_independent: dict[str, float] = {
+        "jittered": 1.2, "latin_hypercube": 2.0, "multi_jittered": 2.0,
+        "correlated_multi_jittered": 2.0, "padded": 2.0, "sobol": 2.0,
+    }
+    #: engine layout seconds / scipy.stats.qmc (or numpy) counterpart seconds
+    vs_peer: float = 0.5
+    float32_speedup: float = 1.5
+    float32_relative_difference: float = 1e-6
+
+    @field_validator("layout_vs_independent")
+    @classmethod
+    def _names(cls, value):
+        _check_layouts(list(value))
+        return dict(value)
+
+
+class BenchConfig(_Section):
+    """All of ``configs/bench.yaml``."""
+
+    seed: int = Field(0, ge=0)
+    #: torch intra-op threads (and engine workers); null keeps torch's default
+    threads: int | None = Field(None, gt=0)
+    throughput: Throughput = Throughput()
+    growth: Growth = Growth()
+    precision: Precision = Precision()
+    memory: Memory = Memory()
+    efficiency: Efficiency = Efficiency()
+    targets: Targets = Targets()
+
+
+def _location(error: dict) -> str:
+    parts = []
+    for item in error.get("loc", ()):
+        if isinstance(item, int):
+            parts[-1] = f"{parts[-1]}[{item}]" if parts else f"[{item}]"
+        else:
+            parts.append(str(item))
+    return ".".join(parts) or "<root>"
+
+
+def validate(data: dict | None) -> BenchConfig:
+    """A :class:`BenchConfig` from a plain mapping; raises ConfigError naming the key."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError([("", f"bench config must be a mapping, got {type(data).__name__}")])
+    try:
+        return BenchConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError([(_location(e), e["msg"]) for e in exc.errors()]) from None
+
+
+def load(path: str | Path | None = None) -> BenchConfig:
+    """Load and validate a bench config (``yaml.safe_load``); None gives the defaults."""
+    if path is None:
+        return BenchConfig()
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError([("", f"cannot read bench config {path}: {exc.strerror}")]) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError([("", f"bench config {path} is not valid YAML: {exc}")]) from None
+    return validate(data)
+
+
+def default_path() -> Path | None:
+    """``configs/bench.yaml`` in the working directory, else next to the package, else None."""
+    for candidate in (Path("configs") / "bench.yaml",
+                      Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def quick(config: BenchConfig) -> BenchConfig:
+    """Smoke-test sizes: every part runs in seconds (numbers are not meaningful)."""
+    return config.model_copy(update={
+        "throughput": config.throughput.model_copy(
+            update={"n": 256, "trials": 8, "repeats": 2, "warmup": 0}),
+        "growth": config.growth.model_copy(update={
+            "repeats": 1, "ns": [64, 128, 256], "points_per_call": 2**12, "n": 64,
+            "trials": [4, 8, 16], "dims": [1, 2, 4], "dim_trials": 8}),
+        "precision": config.precision.model_copy(update={
+            "n": 256, "trials": 8, "repeats": 2, "accuracy_n": 2**12, "accuracy_trials": 2}),
+        "memory": config.memory.model_copy(update={"n": 2**10, "trials": 16, "dim": 4}),
+        "efficiency": config.efficiency.model_copy(update={
+            "dims": [2], "ns": [16, 64, 256], "trials": 8, "repeats": 1,
+            "by_dim": config.efficiency.by_dim.model_copy(update={
+                "dims": [1, 2, 3], "coordinates": [64, 256, 1024], "min_trials": 8,
+                "max_trials": 16,
+                "max_coordinates": 2**14, "repeats": 1})}),
+    })

@@ -1,0 +1,183 @@
+"""Engine throughput per layout against the cost of the random numbers and peer libraries.
+
+On f(x) = prod cos(x_i) (dim 4, n 4096, 256 trials by default) every ratio is the median
+over repeats of back-to-back pairs (:func:`stratbench.bench._common.paired`): each case
+against engine independent, and each engine layout against its peer; seconds are medians of
+every run of a case. The cases:
+
+* ``engine:<layout>``: :func:`stratbench.run_trials` (per-trial generators, cache-sized
+  blocks on ``torch.get_num_threads()`` workers, float64 sums);
+* ``torch:rand``: ``torch.rand(trials, n, dim, dtype=float64)`` from one generator, the raw
+  cost of the random numbers (the bound for any estimator drawing them with torch);
+* ``torch:naive``: ``f(torch.rand(...)).mean(-1)``, what a user writes by hand;
+* ``numpy:plain`` / ``numpy:jittered``: the same in numpy (``Generator.random``);
+* ``scipy:LatinHypercube`` / ``scipy:Sobol`` / ``scipy:Halton``: ``scipy.stats.qmc`` looped over
+  the trials, a new seeded engine per trial, then the same f in numpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import torch
+
+from .. import samplers
+from ..engine import run_trials
+from ._common import cos_product, median, paired, spread
+
+#: engine layout -> the peer a user would pick instead (seconds compared as engine / peer)
+PEERS = {
+    "independent": "numpy:plain",
+    "jittered": "numpy:jittered",
+    "latin_hypercube": "scipy:LatinHypercube",
+    "sobol": "scipy:Sobol",
+}
+
+BASE = "engine:independent"
+
+COLUMNS = ["case", "kind", "layout", "dim", "n", "trials", "repeats", "seconds", "seconds_min",
+           "spread", "points_per_s", "coords_per_s", "vs_engine_independent", "peer",
+           "peer_seconds", "vs_peer"]
+
+
+def numpy_f(x: np.ndarray) -> np.ndarray:
+    """f(x) = prod cos(x_i) in numpy, one estimate per trial (mean over points)."""
+    return np.cos(x).prod(-1).mean(-1)
+
+
+def _engine_case(layout: str, dim: int, n: int, trials: int, seed: int):
+    def case():
+        return run_trials(cos_product, layout, dim=dim, n=n, trials=trials, seed=seed).estimates
+    return case
+
+
+def _torch_cases(dim: int, n: int, trials: int, seed: int) -> dict:
+    def raw():
+        g = torch.Generator().manual_seed(seed)
+        return torch.rand(trials, n, dim, generator=g, dtype=torch.float64)
+
+    def naive():
+        g = torch.Generator().manual_seed(seed)
+        return cos_product(torch.rand(trials, n, dim, generator=g, dtype=torch.float64)).mean(-1)
+
+    return {"torch:rand": raw, "torch:naive": naive}
+
+
+def _numpy_cases(dim: int, n: int, n_jittered: int, trials: int, seed: int) -> dict:
+    m = round(n_jittered ** (1.0 / dim))
+    axes = np.meshgrid(*[np.arange(m, dtype=np.float64)] * dim, indexing="ij")
+    corners = np.stack([a.ravel() for a in axes], axis=-1)  # (m^dim, dim)
+
+    def plain():
+        rng = np.random.default_rng(seed)
+        return numpy_f(rng.random((trials, n, dim)))
+
+    def jittered():
+        rng = np.random.default_rng(seed)
+        x = rng.random((trials, corners.shape[0], dim))
+        x += corners
+        x /= m
+        return numpy_f(x)
+
+    return {"numpy:plain": plain, "numpy:jittered": jittered}
+
+
+def _scipy_cases(dim: int, n: int, n_sobol: int, trials: int, seed: int) -> dict:
+    from scipy.stats import qmc
+
+    m = n_sobol.bit_length() - 1
+
+    def looped(make, draw):
+        def case():
+            out = np.empty(trials)
+            for t in range(trials):
+                engine = make(np.random.default_rng(seed + t))
+                out[t] = numpy_f(draw(engine))
+            return out
+        return case
+
+    return {
+        "scipy:LatinHypercube": looped(lambda rng: qmc.LatinHypercube(dim, rng=rng),
+                                       lambda e: e.random(n)),
+        "scipy:Sobol": looped(lambda rng: qmc.Sobol(dim, scramble=True, rng=rng),
+                              lambda e: e.random_base2(m)),
+        "scipy:Halton": looped(lambda rng: qmc.Halton(dim, scramble=True, rng=rng),
+                               lambda e: e.random(n)),
+    }
+
+
+def run(cfg, seed: int = 0) -> pd.DataFrame:
+    """Measure every case of ``cfg`` (a :class:`~stratbench.bench.config.Throughput`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case, columns :data:`COLUMNS`; seconds are medians over ``cfg.repeats``.
+    """
+    dim, n, trials = cfg.dim, cfg.n, cfg.trials
+    used = {layout: samplers.get(layout).round_n(n, dim) for layout in cfg.layouts}
+    n_jittered = samplers.get("jittered").round_n(n, dim)
+    n_sobol = samplers.get("sobol").round_n(n, dim)
+    cases, meta = {}, {}
+    for layout in cfg.layouts:
+        cases[f"engine:{layout}"] = _engine_case(layout, dim, used[layout], trials, seed)
+        meta[f"engine:{layout}"] = ("engine", layout, used[layout])
+    for name, case in _torch_cases(dim, n, trials, seed).items():
+        cases[name], meta[name] = case, ("reference", None, n)
+    for name, case in _numpy_cases(dim, n, n_jittered, trials, seed).items():
+        cases[name] = case
+        meta[name] = ("peer", None, n_jittered if name == "numpy:jittered" else n)
+    if cfg.scipy:
+        for name, case in _scipy_cases(dim, n, n_sobol, trials, seed).items():
+            cases[name] = case
+            meta[name] = ("peer", None, n_sobol if name == "scipy:Sobol" else n)
+    pairs = comparisons(cases)
+    times, ratios = paired(cases, pairs, cfg.repeats, warmup=cfg.warmup)
+    seconds = {name: median(values) for name, values in times.items()}
+    ratio_of = {pair: median(values) for pair, values in ratios.items()}
+    rows = []
+    for name, values in times.items():
+        kind, layout, n_used = meta[name]
+        sec = seconds[name]
+        peer = PEERS.get(layout) if kind == "engine" else None
+        peer = peer if peer in seconds else None
+        rows.append({
+            "case": name, "kind": kind, "layout": layout, "dim": dim, "n": n_used,
+            "trials": trials, "repeats": len(values), "seconds": sec,
+            "seconds_min": float(min(values)), "spread": spread(values),
+            "points_per_s": n_used * trials / sec, "coords_per_s": n_used * trials * dim / sec,
+            "vs_engine_independent": ratio_of.get((name, BASE), 1.0 if name == BASE else math.nan),
+            "peer": peer, "peer_seconds": seconds[peer] if peer else math.nan,
+            "vs_peer": ratio_of.get((name, peer), math.nan) if peer else math.nan,
+        })
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def comparisons(cases) -> list[tuple[str, str]]:
+    """The ratios the bench reports, each measured from back-to-back pairs: every case against
+    engine independent, and every engine layout against its peer."""
+    pairs = [(name, BASE) for name in cases if name != BASE and BASE in cases]
+    for name in cases:
+        layout = name.split(":", 1)[1] if name.startswith("engine:") else None
+        if layout in PEERS and PEERS[layout] in cases:
+            pairs.append((name, PEERS[layout]))
+    return pairs
+
+
+def ratio(table: pd.DataFrame, case: str, reference: str) -> float:
+    """seconds(case) / seconds(reference) from a throughput table (NaN if either is missing):
+    the median of back-to-back pairs where the table has it (``reference`` engine independent
+    or the case's peer), else the ratio of the median seconds.
+    """
+    rows = table.set_index("case")
+    if case not in rows.index or reference not in rows.index:
+        return math.nan
+    if reference == BASE:
+        return float(rows.loc[case, "vs_engine_independent"])
+    if case == BASE:
+        return float(1.0 / rows.loc[reference, "vs_engine_independent"])
+    if rows.loc[case, "peer"] == reference:
+        return float(rows.loc[case, "vs_peer"])
+    return float(rows.loc[case, "seconds"] / rows.loc[reference, "seconds"])

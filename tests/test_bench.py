@@ -1,0 +1,232 @@
+"""Smoke tests of ``stratbench bench`` at tiny sizes: tables, fits, report, config.
+
+No timing assertions: speed is measured by the bench itself (``results/bench/``), not by tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from stratbench.bench import add_arguments, main, run
+from stratbench.bench import config as bench_config
+from stratbench.bench import efficiency, growth, memory, precision, throughput
+from stratbench.bench._common import interleaved, paired
+from stratbench.results import atomic_write_text
+from stratbench.bench.report import FILES, evaluate_targets, load
+from stratbench.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def quick():
+    return bench_config.quick(bench_config.BenchConfig())
+
+
+@pytest.fixture(scope="module")
+def bench_dir(tmp_path_factory):
+    """One quick run of every part but the memory subprocess (tested on its own)."""
+    out = tmp_path_factory.mktemp("bench")
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--quick", "--no-memory", "--quiet", "--out", str(out),
+                              "--config", str(ROOT / "configs" / "bench.yaml")])
+    assert run(args) == 0
+    return out
+
+
+def _finite_positive(series) -> bool:
+    values = np.asarray(series, dtype=float)
+    return bool(np.all(np.isfinite(values)) and np.all(values > 0))
+
+
+# --- config -------------------------------------------------------------------------------
+
+def test_committed_config_is_valid_and_equals_the_defaults():
+    assert bench_config.load(ROOT / "configs" / "bench.yaml") == bench_config.BenchConfig()
+
+
+@pytest.mark.parametrize("data, key", [
+    ({"throughput": {"n": 64, "sizes": 3}}, "throughput.sizes"),
+    ({"colour": "red"}, "colour"),
+    ({"efficiency": {"by_dim": {"dimz": [1, 2]}}}, "efficiency.by_dim.dimz"),
+])
+def test_config_rejects_unknown_keys(data, key):
+    with pytest.raises(ConfigError) as info:
+        bench_config.validate(data)
+    assert key in str(info.value)
+    assert "Extra inputs are not permitted" in str(info.value)
+
+
+def test_config_rejects_unknown_layouts_and_short_sweeps():
+    with pytest.raises(ConfigError, match="growth.layouts.*jitered"):
+        bench_config.validate({"growth": {"layouts": ["jitered"]}})
+    with pytest.raises(ConfigError, match="growth.ns"):
+        bench_config.validate({"growth": {"ns": [64, 128]}})
+    with pytest.raises(ConfigError, match="throughput.n"):
+        bench_config.validate({"throughput": {"n": 0}})
+
+
+def test_config_file_errors(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("throughput: {n: 64, sizes: 3}\n")
+    assert main(["--config", str(bad), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    with pytest.raises(ConfigError, match="parts"):
+        run(argparse.Namespace(config=None, out=str(tmp_path / "o"), parts="speed",
+                               no_memory=True, quick=True, threads=None, quiet=True))
+
+
+# --- parts --------------------------------------------------------------------------------
+
+def test_throughput_table(bench_dir, quick):
+    table = pd.read_csv(bench_dir / FILES["throughput"])
+    assert list(table.columns) == throughput.COLUMNS
+    layouts = set(table.loc[table["kind"] == "engine", "layout"])
+    assert layouts == set(quick.throughput.layouts)
+    for case in ("torch:rand", "torch:naive", "numpy:plain", "numpy:jittered",
+                 "scipy:LatinHypercube", "scipy:Sobol", "scipy:Halton"):
+        assert case in set(table["case"])
+    for column in ("seconds", "points_per_s", "coords_per_s", "vs_engine_independent"):
+        assert _finite_positive(table[column]), column
+    with_peer = table[table["peer"].notna()]
+    assert set(with_peer["layout"]) == set(throughput.PEERS)
+    assert _finite_positive(with_peer["vs_peer"])
+    assert math.isfinite(throughput.ratio(table, "engine:independent", "torch:rand"))
+
+
+def test_growth_tables_have_exponents(bench_dir, quick):
+    points = pd.read_csv(bench_dir / FILES["growth_points"])
+    fits = pd.read_csv(bench_dir / FILES["growth"])
+    assert list(points.columns) == growth.POINT_COLUMNS
+    assert list(fits.columns) == growth.FIT_COLUMNS
+    assert _finite_positive(points["seconds"]) and _finite_positive(points["fitted_seconds"])
+    assert len(fits) == 3 * len(quick.growth.layouts)
+    assert set(fits["axis"]) == set(growth.AXES)
+    assert np.all(np.isfinite(fits["exponent"])) and np.all(np.isfinite(fits["ci_low"]))
+    assert np.all(fits["ci_low"] <= fits["exponent"]) and np.all(fits["exponent"] <= fits["ci_high"])
+
+
+def test_growth_flag_rule():
+    xs = np.array([1024, 2048, 4096, 8192, 16384], dtype=float)
+    wobble = np.array([1.0, 1.01, 0.99, 1.0, 1.01])
+    points = pd.DataFrame({
+        "layout": ["linear"] * 5 + ["quadratic"] * 5, "axis": ["n"] * 10,
+        "value": np.concatenate([xs, xs]),
+        "fitted_seconds": np.concatenate([1e-6 * xs * wobble, 1e-9 * xs**1.5 * wobble]),
+    })
+    fits = growth.fit(points, margin=0.15).set_index("layout")
+    assert fits.loc["linear", "exponent"] == pytest.approx(1.0, abs=0.02)
+    assert not fits.loc["linear", "flagged"]
+    assert fits.loc["quadratic", "exponent"] == pytest.approx(1.5, abs=0.02)
+    assert fits.loc["quadratic", "flagged"]
+
+
+def test_precision_tables(bench_dir, quick):
+    speed = pd.read_csv(bench_dir / FILES["precision"])
+    accuracy = pd.read_csv(bench_dir / FILES["precision_accuracy"])
+    assert list(speed.columns) == precision.SPEED_COLUMNS
+    assert list(accuracy.columns) == precision.ACCURACY_COLUMNS
+    assert _finite_positive(speed[["seconds_float64", "seconds_float32", "speedup"]].to_numpy())
+    assert len(accuracy) == len(quick.precision.accuracy_layouts) * quick.precision.accuracy_trials
+    # same seed: the float32 path rounds the same points, so it stays close to float64
+    assert np.all(accuracy["relative_difference"] < 1e-4)
+    assert _finite_positive(accuracy["relative_error_float64"])
+
+
+def test_memory_subprocess(tmp_path, quick):
+    report = memory.run(quick.memory.model_copy(update={"n": 256, "trials": 8}), seed=0)
+    assert report["max_rss_bytes"] >= report["max_rss_before_run_bytes"] > 0
+    assert report["peak_bytes"] > 0 and report["peak_gib"] == report["peak_bytes"] / 2**30
+    assert report["seconds"] > 0 and report["pass"] in (True, False)
+    assert report["coordinates"] == 256 * quick.memory.dim * 8
+
+
+def test_efficiency_tables_and_plot(bench_dir, quick):
+    table = pd.read_csv(bench_dir / FILES["efficiency"])
+    for column in ("mse", "seconds_per_trial", "efficiency"):
+        assert column in table.columns
+        assert _finite_positive(table[column]), column
+    assert set(table["sampler"]) == set(quick.efficiency.layouts)
+    fits = pd.read_csv(bench_dir / FILES["efficiency_fits"])
+    assert list(fits.columns) == efficiency.FIT_COLUMNS
+    ratios = pd.read_csv(bench_dir / FILES["efficiency_by_dim"])
+    assert list(ratios.columns) == efficiency.BY_DIM_COLUMNS
+    assert set(ratios["dim"]) == set(quick.efficiency.by_dim.dims)
+    assert _finite_positive(ratios["efficiency_ratio"])
+    pytest.importorskip("matplotlib")
+    assert (bench_dir / FILES["plot"]).stat().st_size > 0
+
+
+def test_by_dim_ratio_at_matched_time():
+    t = np.array([1e-4, 1e-3, 1e-2])
+    points = pd.DataFrame({
+        "sampler": ["jittered"] * 3 + ["independent"] * 3, "dim": [5] * 6,
+        "seconds_per_trial": np.concatenate([t, t]),
+        "mse": np.concatenate([2e-9 / t**1.5, 1e-6 / t]),
+    })
+    ratios = efficiency.by_dim_ratios(points, [1e-3], threshold=1.05)
+    row = ratios.iloc[0]
+    assert row["efficiency_ratio"] == pytest.approx((1e-6 / 1e-3) / (2e-9 / 1e-3**1.5))
+    assert not row["extrapolated"] and row["pays"]
+    assert efficiency.stops_paying(ratios, 1e-3) is None
+    points.loc[points["sampler"] == "jittered", "mse"] *= 1e6
+    assert efficiency.stops_paying(efficiency.by_dim_ratios(points, [1e-3], 1.05), 1e-3) == 5
+
+
+# --- report and files ---------------------------------------------------------------------
+
+def test_report_and_manifest(bench_dir):
+    text = (bench_dir / FILES["report"]).read_text()
+    for heading in ("## Targets", "## Engine throughput", "## Cost growth",
+                    "## float32 against float64", "## Speed against error",
+                    "Where stratification stops paying"):
+        assert heading in text
+    manifest = json.loads((bench_dir / FILES["manifest"]).read_text())
+    for key in ("torch", "numpy", "scipy", "torch_threads", "machine", "date", "config"):
+        assert manifest[key] is not None
+    assert set(manifest["parts"]) == {"throughput", "growth", "precision", "efficiency"}
+    rows = evaluate_targets(load(bench_dir), manifest["config"]["targets"])
+    assert rows and all(r["passed"] in (True, False, None) for r in rows)
+    assert not list(bench_dir.glob(".*.tmp"))  # no temporary files left behind
+
+
+def test_atomic_write_keeps_the_old_file_on_failure(tmp_path, monkeypatch):
+    path = tmp_path / "report.md"
+    atomic_write_text(path, "old")
+
+    def broken(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", broken)
+    with pytest.raises(OSError):
+        atomic_write_text(path, "new")
+    assert path.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["report.md"]
+
+
+def test_interleaved_runs_every_case_each_repeat():
+    calls = []
+    times = interleaved({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")},
+                        repeats=3, warmup=1)
+    assert {k: len(v) for k, v in times.items()} == {"a": 3, "b": 3}
+    assert calls.count("a") == calls.count("b") == 4
+
+
+def test_paired_ratios_come_from_adjacent_runs():
+    calls = []
+    cases = {"a": lambda: calls.append("a"), "b": lambda: calls.append("b"),
+             "c": lambda: calls.append("c")}
+    times, ratios = paired(cases, [("a", "b"), ("c", "b")], repeats=4, warmup=0)
+    assert {k: len(v) for k, v in ratios.items()} == {("a", "b"): 4, ("c", "b"): 4}
+    assert len(times["b"]) == 8 and len(times["a"]) == 4
+    assert all(r > 0 for values in ratios.values() for r in values)
+    pairs = [tuple(calls[i:i + 2]) for i in range(0, len(calls), 2)]
+    assert all(set(p) in ({"a", "b"}, {"c", "b"}) for p in pairs)
