@@ -127,22 +127,18 @@ def per_dim(value, name: str, owner: str, dim: int, **bounds) -> tuple[float, ..
     """
     if isinstance(value, numbers.Real) and not isinstance(value, bool):
         return (real(value, name, owner, **bounds),) * dim
-    items = _as_list(value, name, owner, f"a number or a list of {dim} numbers (one per dimension)")
-    if len(items) != dim:
-        raise StratbenchValueError(
-            f"{owner}: parameter {name} must be a number or a list of length dim = {dim}, "
-            f"got a list of length {len(items)}: {value!r}"
-        )
-    return tuple(real(v, f"{name}[{i}]", owner, **bounds) for i, v in enumerate(items))
+    return vector(value, name, owner, dim, what="a number or a list of length dim", **bounds)
 
 
-def vector(value, name: str, owner: str, length: int, **bounds) -> tuple[float, ...]:
+def vector(value, name: str, owner: str, length: int, *, what: str | None = None,
+           **bounds) -> tuple[float, ...]:
     """A list of exactly ``length`` finite numbers, as a tuple of floats."""
-    items = _as_list(value, name, owner, f"a list of {length} numbers")
+    what = what or "a list of"
+    items = _as_list(value, name, owner, f"{what} {length} numbers")
     if len(items) != length:
         raise StratbenchValueError(
-            f"{owner}: parameter {name} must be a list of {length} numbers, "
-            f"got length {len(items)}: {value!r}"
+            f"{owner}: parameter {name} must be {what} {length} numbers, "
+            f"got a list of length {len(items)}: {value!r}"
         )
     return tuple(real(v, f"{name}[{i}]", owner, **bounds) for i, v in enumerate(items))
 

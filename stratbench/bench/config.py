@@ -38,6 +38,13 @@ def _check_layouts(value):
     return list(value)
 
 
+def _fit_points(values: list[int]) -> list[int]:
+    """Distinct positive values, at least 3 (a power-law fit has 2 parameters), sorted."""
+    if len(values) < 3 or any(v < 1 for v in values):
+        raise ValueError("needs at least 3 positive values (a fit has 2 parameters)")
+    return sorted(set(values))
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
 
@@ -76,12 +83,7 @@ class Growth(_Section):
     flag_margin: float = Field(FLAG_MARGIN, gt=0)
 
 
-    @field_validator("ns", "trials", "dims")
-    @classmethod
-    def _positive_list(cls, value):
-        if len(value) < 3 or any(v < 1 for v in value):
-            raise ValueError("needs at least 3 positive values (a fit has 2 parameters)")
-        return sorted(set(value))
+    _fit_points = field_validator("ns", "trials", "dims")(classmethod(lambda cls, v: _fit_points(v)))
 
 
 class Precision(_Section):
@@ -167,12 +169,7 @@ class Efficiency(_Section):
     by_dim: ByDim = ByDim()
 
 
-    @field_validator("ns")
-    @classmethod
-    def _ns(cls, value):
-        if len(value) < 3 or any(v < 1 for v in value):
-            raise ValueError("needs at least 3 positive values")
-        return sorted(set(value))
+    _fit_points = field_validator("ns")(classmethod(lambda cls, v: _fit_points(v)))
 
 
 class Targets(_Section):
