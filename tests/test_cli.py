@@ -181,16 +181,22 @@ def test_killed_run_resumes_to_the_same_numbers(tmp_path, slow_reference, capsys
     _assert_same_estimates(out, slow_reference)
 
 
+def _start_and_wait_for_cells(config: Path, out: Path, cwd: Path, cells: int) -> subprocess.Popen:
+    """Start ``stratbench run`` in a subprocess and return once ``cells`` cells are stored."""
+    run = subprocess.Popen([sys.executable, "-m", "stratbench", "run", str(config), "--out",
+                            str(out)], cwd=cwd, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while len(list((out / "cells").glob("*.json"))) < cells and run.poll() is None:
+        assert time.monotonic() < deadline, "no cell was written"
+        time.sleep(0.005)
+    return run
+
+
 def test_interrupted_run_keeps_its_cells_and_resumes(tmp_path, slow_reference):
     config = write(tmp_path / "slow.yaml", SLOW)
     out = tmp_path / "out"
-    run = subprocess.Popen([sys.executable, "-m", "stratbench", "run", str(config), "--out",
-                            str(out)], cwd=tmp_path, stdout=subprocess.PIPE,
-                           stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not list((out / "cells").glob("*.json")) and run.poll() is None:
-        assert time.monotonic() < deadline, "no cell was written"
-        time.sleep(0.01)
+    run = _start_and_wait_for_cells(config, out, tmp_path, cells=1)
     run.send_signal(signal.SIGINT)
     _, err = run.communicate(timeout=60)
     assert run.returncode == 130, err
@@ -210,13 +216,7 @@ def test_run_killed_from_outside_keeps_whole_cells_and_resumes(tmp_path, slow_re
     atomic), leftovers are only temporaries, and --resume removes them and finishes."""
     config = write(tmp_path / "slow.yaml", SLOW)
     out = tmp_path / "out"
-    run = subprocess.Popen([sys.executable, "-m", "stratbench", "run", str(config), "--out",
-                            str(out)], cwd=tmp_path, stdout=subprocess.PIPE,
-                           stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while len(list((out / "cells").glob("*.json"))) < 2 and run.poll() is None:
-        assert time.monotonic() < deadline, "no cell was written"
-        time.sleep(0.005)
+    run = _start_and_wait_for_cells(config, out, tmp_path, cells=2)
     run.kill()
     run.communicate(timeout=60)
     assert run.returncode == -signal.SIGKILL
