@@ -29,7 +29,8 @@ def parameters_for(registry, name, draw):
     return {key: draw(values) for key in chosen}
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_samplers_give_points_or_a_clear_error(data):
     name = data.draw(st.sampled_from(sb.samplers.names()))
@@ -45,7 +46,8 @@ def test_samplers_give_points_or_a_clear_error(data):
     assert bool(((points > 0) & (points < 1)).all())
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=400, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_integrands_give_finite_values_or_a_clear_error(data):
     name = data.draw(st.sampled_from(sb.integrands.names()))
@@ -63,7 +65,7 @@ def test_integrands_give_finite_values_or_a_clear_error(data):
     assert bool(torch.isfinite(f(x)).all()), (name, params, dim)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(data=st.data())
 def test_warps_give_finite_weights_or_a_clear_error(data):
     name = data.draw(st.sampled_from(sb.warps.names()))

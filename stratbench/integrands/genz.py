@@ -27,19 +27,23 @@ from ..params import as_tensor, per_dim
 DEFAULT_A = 5.0
 #: default shift u_i
 DEFAULT_U = 0.5
+#: the range of difficulties a_i: outside it the closed forms over- or underflow in float64
+#: (sqrt(pi) / (2 a) for a subnormal a, a^2 for a = 1e200) and no Genz test uses such values
+A_RANGE = (1e-6, 1e6)
 #: largest number of grouped vertex terms the corner peak sums exactly before it switches to
 #: a 1D Laplace-transform quadrature
 MAX_VERTEX_TERMS = 2**12
 
 
 class _Genz(Integrand):
-    """Shared parameter handling: ``a`` (> 0) and ``u`` (in [0, 1]), scalar or per dimension."""
+    """Shared parameter handling: ``a`` (in :data:`A_RANGE`) and ``u`` (in [0, 1]), scalar or per
+    dimension."""
 
     uses_u = True
 
     def __init__(self, dim: int, a=DEFAULT_A, u=DEFAULT_U):
         super().__init__(dim)
-        self.a = per_dim(a, "a", self.name, dim, low=0.0, low_open=True)
+        self.a = per_dim(a, "a", self.name, dim, low=A_RANGE[0], high=A_RANGE[1])
         if self.uses_u:
             self.u = per_dim(u, "u", self.name, dim, low=0.0, high=1.0)
 

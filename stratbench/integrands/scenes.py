@@ -49,6 +49,11 @@ def clipped_square_area(nx: float, ny: float, offset: float) -> float:
     return float(abs(Fraction(twice)) / 2)
 
 
+
+#: the range of a disk light's radius, height and radiance (scene units): h^2 R^2 and
+#: (R^2 r^2 + h^2)^2 stay finite in float32 and float64 inside it
+LIGHT_SCALES = (1e-6, 1e6)
+
 class PixelEdge(Integrand):
     """Pixel coverage by a straight edge: f(x) = 1[(x - c).n(angle) < offset] on the unit pixel.
 
@@ -300,9 +305,10 @@ class DiskLight(Integrand):
                  radiance: float = 1.0, occluder_height: float | None = None,
                  occluder_edge: float | None = None):
         super().__init__(dim)
-        self.radius = real(radius, "radius", self.name, low=0.0, low_open=True)
-        self.height = real(height, "height", self.name, low=0.0, low_open=True)
-        self.radiance = real(radiance, "radiance", self.name, low=0.0, low_open=True)
+        low, high = LIGHT_SCALES
+        self.radius = real(radius, "radius", self.name, low=low, high=high)
+        self.height = real(height, "height", self.name, low=low, high=high)
+        self.radiance = real(radiance, "radiance", self.name, low=0.0, low_open=True, high=high)
         if (occluder_height is None) != (occluder_edge is None):
             missing = "occluder_edge" if occluder_edge is None else "occluder_height"
             raise StratbenchValueError(
