@@ -57,9 +57,7 @@ def test_trial_stream_depends_only_on_seed_and_trial():
 
 
 def test_result_record():
-    res = sb.run_trials("genz_gaussian", "jittered", dim=2, n=64, trials=20, seed=0) \
-        if "genz_gaussian" in sb.integrands.names() else \
-        sb.run_trials(product_exp, "jittered", dim=2, n=64, trials=20, seed=0)
+    res = sb.run_trials("genz_gaussian", "jittered", dim=2, n=64, trials=20, seed=0)
     assert res.estimates.shape == (20,) and res.estimates.dtype == torch.float64
     assert res.seconds > 0 and res.n == 64 and res.dim == 2 and res.trials == 20
 
