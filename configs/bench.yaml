@@ -11,7 +11,7 @@ throughput:              # f(x) = prod cos(x_i) against torch.rand, naive torch,
   dim: 4
   n: 4096                # 2^12: admissible for every layout in dim 4 (jittered 8^4, sobol 2^12)
   trials: 256
-  repeats: 7
+  repeats: 21
   warmup: 1
   layouts: all
   scipy: true            # LatinHypercube, Sobol (random_base2), Halton looped over the trials

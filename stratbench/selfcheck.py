@@ -87,8 +87,10 @@ CASES: list[SlopeCase] = [
     SlopeCase("multi_jittered additive d=2", "multi_jittered", "sum_exp", 2, SQUARES),
     SlopeCase("correlated_multi_jittered discontinuous d=2", "correlated_multi_jittered", "ball",
               2, SQUARES, integrand_params={"radius": 0.45}),
-    SlopeCase("sobol smooth d=2 (n = 2^m)", "sobol", "product_exp", 2,
-              tuple(2**m for m in range(6, 14)), bound=-2.5),
+    # even m only: in 2D the variance alternates between odd and even m, and scrambled
+    # Sobol' errors are heavy-tailed (kurtosis ~ 10-80), so 1000 trials per n
+    SlopeCase("sobol smooth d=2 (n = 4^k)", "sobol", "product_exp", 2,
+              tuple(4**k for k in range(3, 8)), trials=1000, bound=-2.5),
     SlopeCase("padded non-separable d=4", "padded", "product_exp", 4, _powers(2, (8, 16, 32, 64, 128))),
     SlopeCase("padded additive across blocks d=4", "padded", "sum_exp", 4, SQUARES),
     SlopeCase("jittered + truncated_normal warp d=2", "jittered", "genz_gaussian", 2, SQUARES,

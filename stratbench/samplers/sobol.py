@@ -32,8 +32,13 @@ def _words(bits: torch.Tensor) -> torch.Tensor:
 
 
 def random_lower_triangular(dim: int, generator: torch.Generator) -> torch.Tensor:
-    """``dim`` random unit lower-triangular BITS x BITS matrices over GF(2): int64."""
-    lower = torch.randint(0, 2, (dim, BITS, BITS), generator=generator, dtype=torch.int64)
+    """``dim`` random unit lower-triangular BITS x BITS matrices over GF(2): int64.
+
+    Each row's BITS random digits come from one random word (BITS draws per matrix, not
+    BITS^2), unpacked by :func:`_bits`.
+    """
+    words = torch.randint(0, 2**BITS, (dim, BITS), generator=generator, dtype=torch.int64)
+    lower = _bits(words).to(torch.int64)
     return lower.tril(-1) + torch.eye(BITS, dtype=torch.int64)
 
 
