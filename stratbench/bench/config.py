@@ -60,7 +60,7 @@ class Throughput(_Section):
     dim: int = Field(4, gt=0)
     n: int = Field(4096, gt=0)
     trials: int = Field(256, gt=0)
-    repeats: int = Field(7, gt=0)
+    repeats: int = Field(21, gt=0)
     warmup: int = Field(1, ge=0)
     layouts: list[str] | Literal["all"] = ALL
     scipy: bool = True
