@@ -45,4 +45,3 @@ class Domain:
 CUBE = Domain("cube", None, None, "identity")
 UNIT_DISK = Domain("unit_disk", 2, 2, "concentric_disk")
 HEMISPHERE = Domain("hemisphere", 3, 2, "uniform_hemisphere")
-DOMAINS = {d.name: d for d in (CUBE, UNIT_DISK, HEMISPHERE)}

@@ -88,18 +88,19 @@ SUM_CHUNK = 4096
 def row_sums(values: torch.Tensor) -> torch.Tensor:
     """Sum each row of ``values`` (float64 ``(rows, n)``) in an order fixed by n alone.
 
-    Chunks of :data:`SUM_CHUNK` are summed one per thread, then the chunk sums serially, so
-    the result does not depend on the number of rows in a block or on the thread count.
+    A row of at most :data:`SUM_CHUNK` values is reduced by one thread (torch splits a
+    reduction across threads only past its grain of 32768 elements), so longer rows are cut
+    into chunks of :data:`SUM_CHUNK`, summed, and the chunk sums summed the same way. The
+    result does not depend on the number of rows in a block or on the thread count.
     """
     rows, n = values.shape
+    if n <= SUM_CHUNK:
+        return values.sum(-1)
     full = n - n % SUM_CHUNK
-    parts = []
-    if full:
-        parts.append(values[:, :full].reshape(rows * (full // SUM_CHUNK), SUM_CHUNK).sum(-1).view(rows, -1))
+    parts = values[:, :full].reshape(rows, -1, SUM_CHUNK).sum(-1)
     if full < n:
-        parts.append(torch.stack([row.sum() for row in values[:, full:]]).view(rows, 1))
-    chunks = torch.cat(parts, dim=1) if len(parts) > 1 else parts[0]
-    return torch.stack([row.sum() for row in chunks])
+        parts = torch.cat([parts, values[:, full:].sum(-1, keepdim=True)], dim=1)
+    return row_sums(parts)
 
 
 def _non_finite(values, u, x, first, f, layout, density, dim, n) -> NonFiniteValueError:

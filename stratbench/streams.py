@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import torch
 
 _MASK64 = (1 << 64) - 1
@@ -31,7 +33,5 @@ def derive_seed(seed: int, *keys) -> int:
     Cells of a sweep or a config get distinct, independent streams, so the variances at
     different n are independent estimates (as the slope fit assumes).
     """
-    import hashlib
-
     digest = hashlib.blake2b(repr((int(seed), *keys)).encode(), digest_size=8).digest()
     return int.from_bytes(digest, "little") >> 1

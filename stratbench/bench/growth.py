@@ -23,7 +23,6 @@ import pandas as pd
 
 from .. import samplers
 from ..analysis import fit_power_law
-from ..budget import block_trials
 from ..engine import run_trials
 from ._common import cos_product, interleaved, median, spread
 
@@ -118,9 +117,3 @@ def fit(points: pd.DataFrame, margin: float) -> pd.DataFrame:
             "flagged": bool(lo > expected + margin) if math.isfinite(lo) else False,
         })
     return pd.DataFrame(rows, columns=FIT_COLUMNS)
-
-
-def block_count(n: int, dim: int, trials: int) -> int:
-    """Engine blocks a call runs (default budget, float64): parallelism needs at least 2."""
-    block = block_trials(n, dim, dim, 8, 256 * 2**20)
-    return -(-trials // block)
