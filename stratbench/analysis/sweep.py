@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 
 import pandas as pd
 import torch
@@ -64,11 +65,10 @@ def admissible_ns(sampler, ns, dim: int) -> list[tuple[int, int]]:
     """
     seen, pairs = set(), []
     for n in ns:
-        if isinstance(n, bool) or not isinstance(n, (int,)) and not float(n).is_integer():
+        integral = isinstance(n, numbers.Integral) or (isinstance(n, float) and n.is_integer())
+        if isinstance(n, bool) or not integral or n < 1:
             raise StratbenchValueError(f"ns must be positive integers, got {n!r}")
         n = int(n)
-        if n < 1:
-            raise StratbenchValueError(f"ns must be positive integers, got {n}")
         used = sampler.round_n(n, dim)
         if used not in seen:
             seen.add(used)
