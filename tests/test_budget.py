@@ -45,14 +45,16 @@ def test_default_budget_holds_a_whole_trial_of_n_2_24_in_dim_2(monkeypatch):
     the default budget of a machine with 8 GiB available holds it (the old fixed 256 MiB
     did not)."""
     monkeypatch.setattr(budget_module, "available_memory", lambda: 8 * 2**30)
-    layout = sb.samplers.get("multi_jittered")
-    plan = plan_run(layout, 2**24, 2, 4, 2, 8, parse_budget(None), 2)
+    layout = sb.samplers.get("orthogonal_array")
+    n = 4099**2  # a Bose array of p = 4099: 2^24 + 2^14 points
+    plan = plan_run(layout, n, 2, 4, 2, 8, parse_budget(None), 2)
     assert plan.chunks == 1 and plan.peak_bytes <= parse_budget(None)
     with pytest.raises(MemoryBudgetError):
-        plan_run(layout, 2**24, 2, 4, 2, 8, 256 * 2**20, 2)
+        plan_run(layout, n, 2, 4, 2, 8, 256 * 2**20, 2)
 
 
-@pytest.mark.parametrize("name", ["independent", "jittered", "multi_jittered", "sobol"])
+@pytest.mark.parametrize("name", ["independent", "jittered", "multi_jittered", "sobol",
+                                  "orthogonal_array"])
 @pytest.mark.parametrize("threads", [1, 2, 8])
 def test_the_plan_bounds_every_worker_and_the_tables(name, threads):
     layout = sb.samplers.get(name)
@@ -131,7 +133,7 @@ def test_absurd_sizes_are_refused_before_anything_runs():
 
 
 def test_a_run_over_the_machine_memory_is_refused(monkeypatch):
-    estimate = estimate_cell(sb.samplers.get("multi_jittered"), 2**24, 2, 4, budget=2**40,
+    estimate = estimate_cell(sb.samplers.get("orthogonal_array"), 4099**2, 2, 4, budget=2**40,
                              available=2**28)
     assert not estimate.fits and "available" in estimate.reason
 

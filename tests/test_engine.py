@@ -105,7 +105,8 @@ def test_bad_arguments_are_clear():
     with pytest.raises(ValueError, match="memory budget"):
         sb.run_trials(product_exp, "jittered", dim=2, n=16, trials=2, memory_budget="lots")
     with pytest.raises(ValueError, match="more than the memory budget"):
-        sb.run_trials(product_exp, "multi_jittered", dim=8, n=2**20, trials=2, memory_budget="16MiB")
+        sb.run_trials(product_exp, "orthogonal_array", dim=8, n=1021**2, trials=2,
+                      memory_budget="16MiB")
 
 
 def test_parse_bytes():

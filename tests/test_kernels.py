@@ -88,6 +88,22 @@ def test_kensler_permute_matches_torch(length, torch_path):
         assert torch.equal(ours[0, :, 0].sort().values, index)
 
 
+@pytest.mark.parametrize("length", [1, 3, 64, 100, 4481, 2**32 - 1])
+def test_kensler_permute_with_rotations_and_a_pattern_per_entry_matches_torch(length, torch_path):
+    """Rotations in place of Kensler's own, patterns that change along the last axis (the
+    multi-jittered columns), and rotations that change within a row."""
+    g = gen(length % 997)
+    index = torch.randint(0, length, (4, 1, 300), generator=g)
+    patterns = torch.randint(0, 2**32, (4, 2, 300), generator=g)
+    for rotation in (torch.randint(0, 2**32, (4, 2, 1), generator=g),
+                     torch.randint(0, 2**32, (1, 2, 300), generator=g),
+                     torch.randint(0, 3, (4, 1, 300), generator=g)):
+        ours = permutations.kensler_permute(index, length, patterns, rotation=rotation)
+        reference = torch_path(lambda: permutations.kensler_permute(index, length, patterns,
+                                                                    rotation=rotation))
+        assert torch.equal(ours, reference)
+
+
 def test_kensler_permute_refuses_indices_outside_its_range():
     """Cycle walking from outside range(length) need not end (a cycle of the hash may lie
     wholly above length): both paths would spin, so such input is refused."""
@@ -119,10 +135,11 @@ LAYOUTS = [
     ("pmj02", {}, [(256, 2), (1024, 5)]),
     ("halton", {"scramble": "permute_digits"}, [(1000, 3), (4096, 6), (1, 2)]),
     ("halton", {"scramble": "owen"}, [(1000, 3), (4096, 6), (1, 2)]),
-    ("multi_jittered", {}, [(4096, 4), (4481, 3), (7, 2), (1000, 5)]),
-    ("correlated_multi_jittered", {}, [(4096, 4), (4481, 3), (7, 2), (1000, 5)]),
+    ("multi_jittered", {}, [(4096, 4), (4481, 3), (7, 2), (1000, 5), (1, 1), (5000, 2)]),
+    ("correlated_multi_jittered", {}, [(4096, 4), (4481, 3), (7, 2), (1000, 5), (1, 1)]),
     ("correlated_multi_jittered", {"aspect": 2.0}, [(1000, 2)]),
-    ("latin_hypercube", {}, [(1000, 3)]),
+    ("latin_hypercube", {}, [(1000, 3), (4096, 4), (1, 1), (3, 5)]),
+    ("latin_hypercube", {"centered": True}, [(1000, 3)]),
 ]
 
 
@@ -172,7 +189,7 @@ def test_point_ranges_past_the_set_are_refused_and_empty_ranges_are_empty(name, 
 
 def test_chunked_layouts_give_the_same_points_on_both_paths(torch_path):
     """Sets built in chunks take Kensler's permutations (LHS) and the per-chunk CMJ path."""
-    for name in ("latin_hypercube", "correlated_multi_jittered"):
+    for name in ("latin_hypercube", "multi_jittered", "correlated_multi_jittered"):
         layout = sb.samplers.get(name)
         n = 3 * layout.chunk_points(2**22, 2) // 2
         assert layout.chunk_count(n, 2) >= 2, f"{name} builds n={n} in one chunk"

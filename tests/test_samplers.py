@@ -266,3 +266,91 @@ def test_a_layout_without_a_sampling_method_is_refused_when_built():
 
     with pytest.raises(sb.StratbenchTypeError, match="Hollow must define _sample or _sample_streams"):
         Hollow()
+
+
+def _reference_fmix32(x):
+    """MurmurHash3's fmix32 (Appleby), in Python integers."""
+    x ^= x >> 16
+    x = (x * 0x85EBCA6B) & 0xFFFFFFFF
+    x ^= x >> 13
+    x = (x * 0xC2B2AE35) & 0xFFFFFFFF
+    return x ^ (x >> 16)
+
+
+def test_mix32_is_murmur3s_finaliser():
+    from stratbench.samplers.permutations import indexed_pattern, mix32
+
+    words = [0, 1, 2, 0x9E3779B9, 0x7FFFFFFF, 0x80000000, 0xFFFFFFFF, 123456789]
+    assert _reference_fmix32(1) == 0x514E28B7  # the published value
+    assert mix32(torch.tensor(words)).tolist() == [_reference_fmix32(w) for w in words]
+    got = indexed_pattern(torch.tensor([[7], [0xFFFFFFFF]]), torch.arange(5).view(1, -1))
+    assert got.tolist() == [[_reference_fmix32((p + i * 0x9E3779B9) & 0xFFFFFFFF) for i in range(5)]
+                            for p in (7, 0xFFFFFFFF)]
+
+
+@pytest.mark.parametrize("length", [1, 7, 16, 1000])
+def test_a_rotation_replaces_kenslers_final_rotation(length):
+    """kensler_permute(i, l, p, rotation=r) is Kensler's hash of i rotated by r mod l where
+    Kensler's listing rotates by p mod l."""
+    pattern, rotation = 0x51633E2D, 0xDEADBEEF
+    idx = torch.arange(length, dtype=torch.int64)
+    got = kensler_permute(idx, length, torch.tensor(pattern), rotation=torch.tensor(rotation))
+    assert got.tolist() == [(_reference_permute(i, length, pattern) - pattern + rotation) % length
+                            for i in range(length)]
+
+
+def _latin_support(point, axis):
+    """The 8 rows of a Latin set of 8 points: any of them, for every point and axis."""
+    return range(8)
+
+
+def _multi_jittered_support(point, axis):
+    """The 1D strata of 16 that a point of a 4 x 4 multi-jittered set may occupy: pair (0, 1)
+    keeps point k in cell (column k % 4, row k // 4), so its x lies in one of its column's
+    4 strata and its y in one of its row's; pair (2, 3) takes its cells in a shuffled order
+    and axis 4 is a 1D Latin set, so there any of the 16."""
+    if axis == 0:
+        return range(4 * (point % 4), 4 * (point % 4) + 4)
+    if axis == 1:
+        return range(4 * (point // 4), 4 * (point // 4) + 4)
+    return range(16)
+
+
+@pytest.mark.parametrize("name, n, dim, support", [
+    ("latin_hypercube", 8, 3, _latin_support),
+    ("multi_jittered", 16, 5, _multi_jittered_support),
+])
+def test_each_point_lies_in_each_of_its_strata_equally_often(name, n, dim, support):
+    """The hashed permutations are rotated by independent key words, so a fixed point's 1D
+    stratum on every axis is uniform over the strata it may occupy: a chi-square test per
+    (point, axis), with a Bonferroni split of the 1e-4 false-alarm rate, after checking that
+    no trial puts it elsewhere."""
+    from scipy.stats import chisquare
+
+    trials = 8000
+    points = sb.samplers.get(name).sample_range(n, dim, 0, n, seed=11, trials=trials)
+    tests = [(point, axis) for point in (0, 5, n - 1) for axis in range(dim)]
+    for point, axis in tests:
+        allowed = support(point, axis)
+        stratum = (points[:, point, axis] * n).floor().long()
+        assert int(stratum.min()) >= allowed.start and int(stratum.max()) < allowed.stop
+        counts = torch.bincount(stratum - allowed.start, minlength=len(allowed))
+        assert chisquare(counts.numpy()).pvalue >= 1e-4 / len(tests), (point, axis, counts)
+
+
+def test_multi_jittered_shuffles_each_column_on_its_own():
+    """What separates multi-jittered from Kensler's correlated variant: each column's sub-rows
+    are its own permutation. Two columns of an 8 x 8 grid share theirs with probability 1/8! if
+    independent (always under CMJ); over 200 sets, 3 or more coincidences have probability
+    below 1e-7."""
+    n, sets = 64, 200
+
+    def sub_rows(name):
+        x = sb.samplers.get(name).sample_range(n, 2, 0, n, seed=2, trials=sets)[..., 0]
+        cell = (x * 8).floor()
+        return ((x * 8 - cell) * 8).floor().long().view(sets, 8, 8)  # (set, row, column)
+
+    mj = sub_rows("multi_jittered")
+    assert int((mj[:, :, 0] == mj[:, :, 1]).all(-1).sum()) <= 2
+    cmj = sub_rows("correlated_multi_jittered")
+    assert bool((cmj == cmj[:, :, :1]).all())

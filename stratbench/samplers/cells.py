@@ -69,11 +69,3 @@ def jitter_range(counts: tuple[int, ...], per_cell: int, index: torch.Tensor,
 def point_index(start: int, stop: int, device) -> torch.Tensor:
     """int64 ``[start, stop)`` on ``device``: the indices of a chunk's points."""
     return torch.arange(start, stop, dtype=torch.int64, device=device)
-
-
-def latin_rows(n: int, generators: list[torch.Generator]) -> torch.Tensor:
-    """A 1D Latin (jittered) set of n points per generator: float64 ``(len(generators), n, 1)``."""
-    from .permutations import permutation_streams
-
-    rows = permutation_streams(generators, 1, n)[:, 0].unsqueeze(-1)
-    return uniform_streams(generators, n, 1).add_(rows).div_(n)

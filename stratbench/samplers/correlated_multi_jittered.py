@@ -60,8 +60,6 @@ def cmj_points(n: int, index: torch.Tensor, pattern: torch.Tensor, jitter: torch
     device = jitter.device
     sx = kensler_permute(torch.arange(m, device=device).view(1, -1), m, (p * 0xA511E9B3) & MASK32)
     sy = kensler_permute(torch.arange(q, device=device).view(1, -1), q, (p * 0x63D83595) & MASK32)
-    if jitter.dtype == torch.float64 and kernels.enabled(index, jitter):
-        return kernels.cmj_assemble(index.view(-1, index.shape[-1]), sx, sy, jitter)
     # rows and columns before broadcasting (one shared index costs m, not sets * m), tables
     # and offsets in the points' dtype (adding int64 to a float view converts on every add);
     # each offset is a product then a sum, two roundings on every device (an add with a
@@ -125,6 +123,8 @@ class CorrelatedMultiJittered(Sampler):
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         jitter = uniform_range(generators, stop - start, dim, dtype)
+        if dtype == torch.float64 and kernels.enabled(jitter, keys):
+            return kernels.cmj_range(jitter, start, n, *kensler_grid(n, self.aspect), keys)
         index = point_index(start, stop, jitter.device)
         cells = math.prod(kensler_grid(n, self.aspect))
         full = cells == n

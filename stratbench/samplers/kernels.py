@@ -35,9 +35,15 @@ _REVERSAL = tuple((np.uint64(s), np.uint64(m)) for s, m in (
 _C0, _C1, _C2, _C3 = _LAINE_KARRAS
 (_S1, _R1), (_S2, _R2), (_S4, _R4), (_S8, _R8), (_S16, _R16) = _REVERSAL
 #: the multipliers and shifts of Kensler's (2013) permute, listing 3
-_K0, _K1, _K2, _K3, _K4, _K5 = (np.uint64(c) for c in (
+_K0, _K1, _K2, _K3, _K4, _K5 = (np.uint32(c) for c in (
     0xE170893D, 0x0929EB3F, 0x6935FA69, 0x74DCB303, 0x9E501CC3, 0xC860A3DF))
-_U2, _U4, _U5, _U8, _U11, _U16, _U23, _U27 = (np.uint64(k) for k in (2, 4, 5, 8, 11, 16, 23, 27))
+_U13, _U16 = np.uint64(13), np.uint64(16)
+_V1, _V2, _V4, _V5, _V8, _V11, _V16, _V23, _V27 = (
+    np.uint32(k) for k in (1, 2, 4, 5, 8, 11, 16, 23, 27))
+#: the multipliers of Kensler's cmj that select a pattern's column and row permutations
+_CMJ_X, _CMJ_Y = np.uint64(0xA511E9B3), np.uint64(0x63D83595)
+#: murmur3's fmix32 multipliers and the golden-ratio step (permutations.mix32, indexed_pattern)
+_F0, _F1, _GOLDEN32 = np.uint64(0x85EBCA6B), np.uint64(0xC2B2AE35), np.uint64(0x9E3779B9)
 _WORD = np.uint64(64)
 _ONE = np.uint64(1)
 _ZERO = np.uint64(0)
@@ -121,105 +127,256 @@ def _argsort(keys, out):  # pragma: no cover - compiled
             out[r] = np.argsort(row, kind="mergesort")
 
 
-def mj_assemble(x_sub: torch.Tensor, y_sub: torch.Tensor, jitter: torch.Tensor) -> torch.Tensor:
-    """The points of a multi-jittered grid of q rows and m columns in one loop (the
-    expressions of :class:`~stratbench.samplers.multi_jittered.MultiJittered`): int64 sub-row
-    and sub-column permutations ``(sets, q, m)`` (any strides), float64 jitter
-    ``(sets, 2, q, m)``; float64 ``(sets, q * m, 2)``, row by row."""
-    sets, q, m = y_sub.shape
-    out = torch.empty(sets, q * m, 2, dtype=torch.float64)
-    _compiled()["mj"](x_sub.numpy(), y_sub.numpy(), jitter.numpy(), out.numpy())
-    return out
-
-
-def _mj(x_sub, y_sub, jitter, out):  # pragma: no cover - compiled
-    sets, q, m = y_sub.shape
-    for s in range(sets):
-        for j in range(q):
-            for i in range(m):
-                out[s, j * m + i, 0] = (i + (x_sub[s, j, i] + jitter[s, 0, j, i]) / q) / m
-                out[s, j * m + i, 1] = (j + (y_sub[s, j, i] + jitter[s, 1, j, i]) / m) / q
-
-
-def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor) -> torch.Tensor:
-    """:func:`~stratbench.samplers.permutations.kensler_permute` of int64 ``i`` and
-    ``pattern`` (broadcasting against each other, at most 3 axes): int64."""
-    i, pattern = torch.broadcast_tensors(i, pattern)
-    shape = i.shape
-    while i.dim() < 3:
-        i, pattern = i.unsqueeze(0), pattern.unsqueeze(0)
-    out = torch.empty(i.shape, dtype=torch.int64)
-    _compiled()["kensler"](_uint64(i), np.uint64(length), _uint64(pattern), _uint64(out))
-    return out.view(shape)
-
-
-def cmj_assemble(index: torch.Tensor, sx: torch.Tensor, sy: torch.Tensor,
-                 jitter: torch.Tensor) -> torch.Tensor:
-    """The assembly of :func:`~stratbench.samplers.correlated_multi_jittered.cmj_points` in one
-    loop, in place on float64 ``jitter`` ``(sets, count, 2)`` (any strides): int64 sample
-    numbers ``index`` ``(1 or sets, count)`` and permutation tables ``sx`` ``(sets, m)``,
-    ``sy`` ``(sets, q)``."""
-    _compiled()["cmj"](index.numpy(), sx.numpy(), sy.numpy(), jitter.numpy())
+def latin_range(jitter: torch.Tensor, start: int, n: int, keys: torch.Tensor) -> torch.Tensor:
+    """Points ``[start, start + count)`` of index-wise Latin sets in one loop, in place of
+    their contiguous float64 jitter ``(sets, count, dim)``: coordinate d of point i is
+    ``(jitter + rotated_permute(i, n, keys[:, d])) / n``, ``keys`` int64 ``(sets, dim, 2)``
+    (pattern, rotation), as :class:`~stratbench.samplers.latin_hypercube.LatinHypercube`
+    computes it with torch."""
+    sets, count, dim = jitter.shape
+    _compiled()["latin"](jitter.view(sets, count * dim).numpy(), start, n, _uint64(keys))
     return jitter
 
 
-def _cmj(index, sx, sy, jitter):  # pragma: no cover - compiled
-    sets, count, _ = jitter.shape
-    m, q = sx.shape[1], sy.shape[1]
-    scale, across, down = 1.0 / (m * q), 1.0 / m, 1.0 / q
-    shared = index.shape[0] == 1
+def _latin(jitter, start, n, keys):  # pragma: no cover - compiled
+    sets, size = jitter.shape
+    dim = keys.shape[1]
+    count = size // dim
+    length = np.uint64(n)
+    work = _scratch(count, dim + 1)
+    todo, pattern = work[dim], np.empty(1, np.uint32)
     for s in range(sets):
-        r = 0 if shared else s
-        for i in range(count):
-            # floor(index / m) by one float division: exact for index below 2^53, where
-            # index / m lies 1/m or more below the next integer, beyond its rounding error
-            row = int(index[r, i] / m)
-            column = index[r, i] - row * m
-            jitter[s, i, 0] = (jitter[s, i, 0] + sy[s, row]) * scale + column * across
-            jitter[s, i, 1] = (jitter[s, i, 1] + sx[s, column]) * scale + row * down
+        for d in range(dim):
+            _fill_range(work[d], start)
+            pattern[0] = keys[s, d, 0] & _M32
+            _permute_array(work[d], pattern, length, (keys[s, d, 1] & _M32) % length, todo)
+        for i in range(count):  # coordinate d of point i at i * dim + d
+            for d in range(dim):
+                k = i * dim + d
+                jitter[s, k] = (jitter[s, k] + np.float64(work[d, i])) / n
 
 
-def _kensler(i, length, pattern, out):  # pragma: no cover - compiled
-    w = length - _ONE
-    for shift in (1, 2, 4, 8, 16):
-        w |= w >> np.uint64(shift)
+def mj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
+             keys: torch.Tensor) -> torch.Tensor:
+    """Points ``[start, start + count)`` of index-wise multi-jittered sets in one loop, in
+    place of their float64 jitter ``(sets, count, dim)`` (any strides), as
+    :class:`~stratbench.samplers.multi_jittered.MultiJittered` computes them with torch: a
+    grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64 ``(sets, words)``."""
+    _compiled()["mj"](jitter.numpy(), start, n, columns, rows, _uint64(keys))
+    return jitter
+
+
+def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
+    sets, count, dim = jitter.shape
+    cells = m * q
+    length = np.uint64(n if cells == n else cells)  # what the choice of cells permutes
+    um, uq, un = np.uint64(m), np.uint64(q), np.uint64(n)
+    work = _scratch(count, 7)
+    cell, row, column, x_sub, y_sub, patterns, todo = (
+        work[0], work[1], work[2], work[3], work[4], work[5], work[6])
+    pattern = np.empty(1, np.uint32)
+    for s in range(sets):
+        word = 0
+        for lo in range(0, dim, 2):
+            _fill_range(cell, start)
+            if lo + 1 == dim:  # a 1D Latin set
+                pattern[0] = keys[s, word] & _M32
+                _permute_array(cell, pattern, un, (keys[s, word + 1] & _M32) % un, todo)
+                for i in range(count):
+                    jitter[s, i, lo] = (jitter[s, i, lo] + np.float64(cell[i])) / n
+                break
+            if lo or cells != n:
+                pattern[0] = keys[s, word + 4] & _M32
+                _permute_array(cell, pattern, length, (keys[s, word + 5] & _M32) % length, todo)
+            px, py = keys[s, word] & _M32, keys[s, word + 1] & _M32
+            for i in range(count):
+                # floor(cell / m) by one float division: exact for cells below 2^53, where
+                # cell / m lies 1/m or more below the next integer, beyond its rounding error
+                j = np.uint64(np.float64(cell[i]) / m)
+                row[i], column[i] = j, cell[i] - j * um
+                x_sub[i], y_sub[i] = j, column[i]
+                patterns[i] = _mix32(px + column[i] * _GOLDEN32)
+            _permute_array(x_sub, patterns, uq, (keys[s, word + 2] & _M32) % uq, todo)
+            for i in range(count):
+                patterns[i] = _mix32(py + row[i] * _GOLDEN32)
+            _permute_array(y_sub, patterns, um, (keys[s, word + 3] & _M32) % um, todo)
+            for i in range(count):
+                jitter[s, i, lo] = (np.float64(column[i]) + (np.float64(x_sub[i]) + jitter[s, i, lo]) / q) / m
+                jitter[s, i, lo + 1] = (np.float64(row[i]) + (np.float64(y_sub[i]) + jitter[s, i, lo + 1]) / m) / q
+            word += 6
+
+
+def _scratch(count, arrays):  # pragma: no cover - compiled
+    """``arrays`` uint32 work arrays of ``count`` entries, as the rows of one allocation."""
+    return np.empty((arrays, count), np.uint32)
+
+
+def _fill_range(values, start):  # pragma: no cover - compiled
+    for i in range(values.shape[0]):
+        values[i] = start + i
+
+
+def _mix32(x):  # pragma: no cover - compiled
+    """MurmurHash3's ``fmix32`` of the low 32 bits of ``x``."""
+    x &= _M32
+    x ^= x >> _U16
+    x = (x * _F0) & _M32
+    x ^= x >> _U13
+    x = (x * _F1) & _M32
+    return x ^ (x >> _U16)
+
+
+def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor,
+                    offset: torch.Tensor) -> torch.Tensor:
+    """:func:`~stratbench.samplers.permutations.kensler_permute` of int64 ``i``, ``pattern``
+    and the words ``offset`` whose residue rotates the result (the pattern itself, or the
+    rotation), broadcasting against each other, at most 3 axes: int64."""
+    i, pattern, offset = torch.broadcast_tensors(i, pattern, offset)
+    shape = i.shape
+    while i.dim() < 3:
+        i, pattern, offset = i.unsqueeze(0), pattern.unsqueeze(0), offset.unsqueeze(0)
+    out = torch.empty(i.shape, dtype=torch.int64)
+    _compiled()["kensler"](_uint64(i), np.uint64(length), _uint64(pattern), _uint64(offset),
+                           _uint64(out))
+    return out.view(shape)
+
+
+def cmj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
+              keys: torch.Tensor) -> torch.Tensor:
+    """Points ``[start, start + count)`` of correlated multi-jittered sets in one loop, in
+    place of their float64 jitter ``(sets, count, dim)`` (any strides), as
+    :class:`~stratbench.samplers.correlated_multi_jittered.CorrelatedMultiJittered` computes
+    them with torch: a grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64
+    ``(sets, words)``."""
+    _compiled()["cmj"](jitter.numpy(), start, n, columns, rows, _uint64(keys))
+    return jitter
+
+
+def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
+    sets, count, dim = jitter.shape
+    cells = m * q
+    length = np.uint64(n if cells == n else cells)  # what the pairs' cell order permutes
+    um, uq, un = np.uint64(m), np.uint64(q), np.uint64(n)
+    scale, across, down = 1.0 / (m * q), 1.0 / m, 1.0 / q
+    work = _scratch(count, 2)
+    cell, todo = work[0], work[1]
+    tables = _scratch(max(m, q), 3)
+    sx, sy, table_todo = tables[0, :m], tables[1, :q], tables[2]
+    pattern = np.empty(1, np.uint32)
+    for s in range(sets):
+        for lo in range(0, dim, 2):
+            p, shuffle = keys[s, lo] & _M32, keys[s, lo + 1] & _M32
+            _fill_range(cell, start)
+            if lo + 1 == dim:  # a 1D Latin set: (pi(i) + u) / n
+                pattern[0] = p
+                _permute_array(cell, pattern, un, p % un, todo)
+                for i in range(count):
+                    jitter[s, i, lo] = (jitter[s, i, lo] + np.float64(cell[i])) / n
+                break
+            if lo or cells != n:
+                pattern[0] = shuffle
+                _permute_array(cell, pattern, length, shuffle % length, todo)
+            for table, size, multiplier in ((sx, um, _CMJ_X), (sy, uq, _CMJ_Y)):
+                pattern[0] = (p * multiplier) & _M32
+                _fill_range(table, 0)
+                _permute_array(table, pattern, size, np.uint64(pattern[0]) % size, table_todo)
+            for i in range(count):
+                # floor(cell / m) by one float division: exact for cells below 2^53, where
+                # cell / m lies 1/m or more below the next integer, beyond its rounding error
+                row = np.uint64(np.float64(cell[i]) / m)
+                column = np.uint64(cell[i]) - row * um
+                jitter[s, i, lo] = (jitter[s, i, lo] + np.float64(sy[row])) * scale + np.float64(column) * across
+                jitter[s, i, lo + 1] = (jitter[s, i, lo + 1] + np.float64(sx[column])) * scale + np.float64(row) * down
+
+
+def _kensler(i, length, pattern, offset, out):  # pragma: no cover - compiled
     a, b, c = out.shape
-    # (v + p) % length = (v + p % length) % length: p % length once per pattern; the first
-    # "last" pattern is 2^32, which no 32-bit pattern equals
-    last, shift = _M32 + _ONE, _ZERO
+    work = _scratch(c, 3)
+    values, patterns, todo = work[0], work[1], work[2]
     for x in range(a):
         for y in range(b):
             for z in range(c):
-                p = pattern[x, y, z] & _M32
-                if p != last:
-                    last, shift = p, p % length
-                v = _kensler_hash(i[x, y, z] & _M32, p, w)
-                while v >= length:  # cycle walking (never for power-of-two lengths)
-                    v = _kensler_hash(v, p, w)
-                v += shift
-                out[x, y, z] = v - length if v >= length else v
+                values[z], patterns[z] = i[x, y, z] & _M32, pattern[x, y, z] & _M32
+            # (v + o) % length = (v + o % length) % length: o % length once per run of
+            # equal offsets
+            first = 0
+            for z in range(1, c + 1):
+                if z == c or offset[x, y, z] != offset[x, y, first]:
+                    shift = (offset[x, y, first] & _M32) % length
+                    _permute_array(values[first:z], patterns[first:z], length, shift, todo)
+                    first = z
+            for z in range(c):
+                out[x, y, z] = values[z]
+
+
+def _permute_array(values, patterns, length, shift, todo):  # pragma: no cover - compiled
+    """In place: ``values[k]`` becomes ``(hash_p(values[k]) + shift) mod length`` with
+    ``p = patterns[k]`` (or ``patterns[0]`` for every entry when it has one), each hash
+    walked until it lies in range(length) (Kensler's cycle walking; never for power-of-two
+    lengths), ``shift < length``; uint32 arrays. The first hash of every entry is one
+    branch-free pass that vectorizes; the entries still outside the range are listed in
+    ``todo`` and rehashed, list by shorter list, rather than each in a loop of its own whose
+    exit the CPU cannot predict."""
+    count = values.shape[0]
+    w = _mask(length)
+    w32 = np.uint32(w)
+    step = 1 if patterns.shape[0] > 1 else 0  # entry k's pattern is patterns[k * step]
+    if step:
+        for k in range(count):
+            values[k] = _kensler_hash(values[k], patterns[k], w32)
+    else:
+        p = patterns[0]
+        for k in range(count):
+            values[k] = _kensler_hash(values[k], p, w32)
+    if w + _ONE != length:
+        pending = 0
+        for k in range(count):
+            todo[pending] = k
+            pending += values[k] >= length
+        while pending:
+            kept = 0
+            for t in range(pending):
+                k = todo[t]
+                v = _kensler_hash(values[k], patterns[k * step], w32)
+                values[k] = v
+                todo[kept] = k
+                kept += v >= length
+            pending = kept
+    for k in range(count):
+        v = np.uint64(values[k]) + shift
+        values[k] = v - length if v >= length else v
+
+
+def _mask(length):  # pragma: no cover - compiled
+    """The lowest all-ones word at least ``length - 1``: the power-of-two range the hash of
+    Kensler's permute works in."""
+    w = length - _ONE
+    for shift in (1, 2, 4, 8, 16):
+        w |= w >> np.uint64(shift)
+    return w
 
 
 def _kensler_hash(v, p, w):  # pragma: no cover - compiled
-    """One round of the hash of Kensler's permute on 32-bit values held in uint64."""
-    v ^= p
-    v = (v * _K0) & _M32
-    v ^= p >> _U16
-    v ^= (v & w) >> _U4
-    v ^= p >> _U8
-    v = (v * _K1) & _M32
-    v ^= p >> _U23
-    v ^= (v & w) >> _ONE
-    v = (v * (_ONE | (p >> _U27))) & _M32
-    v = (v * _K2) & _M32
-    v ^= (v & w) >> _U11
-    v = (v * _K3) & _M32
-    v ^= (v & w) >> _U2
-    v = (v * _K4) & _M32
-    v ^= (v & w) >> _U2
-    v = (v * _K5) & _M32
-    v &= w
-    return v ^ (v >> _U5)
+    """One round of the hash of Kensler's permute, in uint32 throughout (so that it
+    vectorizes on 32-bit lanes): ``v``, ``p`` and ``w`` are uint32."""
+    v = np.uint32(v ^ p)
+    v = np.uint32(v * _K0)
+    v = np.uint32(v ^ (p >> _V16))
+    v = np.uint32(v ^ ((v & w) >> _V4))
+    v = np.uint32(v ^ (p >> _V8))
+    v = np.uint32(v * _K1)
+    v = np.uint32(v ^ (p >> _V23))
+    v = np.uint32(v ^ ((v & w) >> _V1))
+    v = np.uint32(v * np.uint32((p >> _V27) | _V1))
+    v = np.uint32(v * _K2)
+    v = np.uint32(v ^ ((v & w) >> _V11))
+    v = np.uint32(v * _K3)
+    v = np.uint32(v ^ ((v & w) >> _V2))
+    v = np.uint32(v * _K4)
+    v = np.uint32(v ^ ((v & w) >> _V2))
+    v = np.uint32(v * _K5)
+    v = np.uint32(v & w)
+    return np.uint32(v ^ (v >> _V5))
 
 
 def gray_unit(columns: torch.Tensor, first: torch.Tensor, start: int, count: int,
@@ -405,12 +562,14 @@ def _dispatchers() -> dict | None:
         import numba
     except ImportError:
         return None
-    jit = numba.njit(nogil=True, cache=True)
-    inline = numba.njit(nogil=True, cache=True, inline="always")
-    global _lowest_set_bit, _gray_step, _fast_owen_word, _unit, _kensler_hash
-    _lowest_set_bit, _gray_step, _fast_owen_word, _unit, _kensler_hash = (
+    jit = numba.njit(nogil=True, cache=True, error_model="numpy")
+    inline = numba.njit(nogil=True, cache=True, inline="always", error_model="numpy")
+    global _lowest_set_bit, _gray_step, _fast_owen_word, _unit, _kensler_hash, _mask, _mix32
+    _lowest_set_bit, _gray_step, _fast_owen_word, _unit, _kensler_hash, _mask, _mix32 = (
         inline(_lowest_set_bit), inline(_gray_step), inline(_fast_owen_word), inline(_unit),
-        inline(_kensler_hash))
+        inline(_kensler_hash), inline(_mask), inline(_mix32))
+    global _scratch, _fill_range, _permute_array
+    _scratch, _fill_range, _permute_array = inline(_scratch), inline(_fill_range), jit(_permute_array)
     return {"owen_table": jit(_owen_table), "owen_words": jit(_owen_words), "kensler": jit(_kensler),
-            "cmj": jit(_cmj), "argsort": jit(_argsort),
-            "mj": jit(_mj), "gray": jit(_gray_points), "digit_table_sums": jit(_digit_table_sums)}
+            "cmj": jit(_cmj_range), "argsort": jit(_argsort), "latin": jit(_latin),
+            "mj": jit(_mj_range), "gray": jit(_gray_points), "digit_table_sums": jit(_digit_table_sums)}

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import torch
 
 from ..core.params import flag
-from . import rates
+from . import kernels, rates
 from .base import Sampler, Stratification
 from .cells import point_index, uniform_range
-from .permutations import kensler_permute, permutation_streams
+from .permutations import rotated_permute
 
 
 class LatinHypercube(Sampler):
@@ -18,12 +19,16 @@ class LatinHypercube(Sampler):
     centered : bool
         Put each point at its row's centre instead of jittering it inside the row.
 
-    Index-wise: coordinate j of point i is (pi_j(i) + u) / n, pi_j a uniform permutation
-    (``torch.randperm``) when the set is one chunk, and Kensler's hashed permutation keyed by
-    the set's key word j when it is built in chunks.
+    Index-wise: coordinate j of point i is ``(pi_j(i) + u) / n``, ``pi_j`` Kensler's hashed
+    permutation of range(n) selected by the set's key word 2j and rotated by key word 2j + 1
+    (:func:`~stratbench.samplers.permutations.rotated_permute`). The rotation makes every
+    point's row on each axis uniform, so each point is uniform in the cube whatever the hash;
+    the permutation is the one a 32-bit pattern selects, not a uniform draw from all n! of
+    them (that would cost a second random number per coordinate). Every chunk of a set
+    computes its rows alike, so sets of any n stream.
     """
 
-    sorts = True
+    sorts = False
     index_wise = True
 
     def expected_slope(self, smoothness, dim, additive=False):
@@ -38,14 +43,16 @@ class LatinHypercube(Sampler):
         return [Stratification((d,), (n,), 1) for d in range(dim)]
 
     def key_words(self, n, dim):
-        return dim
+        """A pattern and a rotation per axis."""
+        return 2 * dim
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
-        if self.chunk_count(n, dim) == 1:  # converted before the transpose: one dense pass
-            rows = permutation_streams(generators, dim, n).to(dtype).transpose(1, 2)
-        else:
-            index = point_index(start, stop, keys.device).view(1, -1, 1)
-            rows = kensler_permute(index, n, keys.view(-1, 1, dim)).to(dtype)
+        words = keys.view(len(keys), 1, dim, 2)
         if self.centered:
-            return rows.add(0.5).div_(n)
-        return uniform_range(generators, stop - start, dim, dtype).add_(rows).div_(n)
+            rows = rotated_permute(point_index(start, stop, keys.device).view(1, -1, 1), n, words)
+            return rows.to(dtype).add_(0.5).div_(n)
+        jitter = uniform_range(generators, stop - start, dim, dtype)
+        if dtype == torch.float64 and kernels.enabled(jitter, keys):
+            return kernels.latin_range(jitter, start, n, words[:, 0])
+        rows = rotated_permute(point_index(start, stop, keys.device).view(1, -1, 1), n, words)
+        return jitter.add_(rows.to(dtype)).div_(n)

@@ -8,15 +8,18 @@ import torch
 
 from . import kernels, rates
 from .base import Sampler, Stratification
-from .pairs import compose_blocks, dimension_blocks
-from .cells import latin_rows, uniform_streams
-from .permutations import permutation_streams
+from .cells import point_index, uniform_range
+from .pairs import dimension_blocks
+from .permutations import indexed_pattern, kensler_permute, rotated_permute
 
 
 #: the most elongated exact grid (rows / columns) a multi-jittered set uses; an n whose most
 #: nearly square factorisation is longer (a prime, 2 x 2239) takes Kensler's near-square grid
 #: instead (n = 3 has no grid but 1 x 3)
 MAX_ASPECT = 2
+#: key words of a pair of axes: patterns of the column and row permutations, their two
+#: rotations, and the pattern and rotation of the order in which the pair takes its cells
+PAIR_WORDS = 6
 
 
 def kensler_grid(n: int, aspect: float = 1.0) -> tuple[int, int]:
@@ -57,15 +60,28 @@ class MultiJittered(Sampler):
 
     The grid is the most nearly square factorisation m * q = n where that is at most
     :data:`MAX_ASPECT` times longer than wide; other n (primes, 2 x 2239) take Kensler's
-    near-square grid with m * q > n: its points are generated and n of them kept, a uniform
-    choice of cells per set (unbiased; no cell or Latin row holds two points, and no 2D
-    strata are declared). The choice adds a variance of about (m q - n) Var f / n^2, as many
-    independent points' worth of noise as cells are dropped.
-    For dim > 2 the layout is applied to dimension pairs (0, 1), (2, 3), ..., with a 1D Latin
-    set for an odd last dimension, and every pair after the first is shuffled independently.
+    near-square grid with m * q > n, of which each set keeps n cells chosen at random
+    (unbiased; no cell or Latin row holds two points, and no 2D strata are declared). The
+    choice adds a variance of about (m q - n) Var f / n^2, as many independent points' worth
+    of noise as cells are dropped.
+
+    Index-wise: point k lies in cell (column i, row j) of the grid, k = j * m + i, at
+    ``x = (i + (x_sub + u) / q) / m`` and ``y = (j + (y_sub + v) / m) / q``. Column i's
+    sub-rows ``x_sub`` over its q rows are its own hashed permutation of range(q), and row j's
+    sub-columns ``y_sub`` over its m columns its own of range(m): Kensler's permute
+    (:func:`~stratbench.samplers.permutations.kensler_permute`) with a pattern per column
+    (per row) hashed from one key word (:func:`~stratbench.samplers.permutations.indexed_pattern`),
+    each rotated by a second key word. These independent shuffles per column and row are what
+    separate multi-jittered from correlated multi-jittered, which shares one. Each sub-stratum
+    index, and so each point, is uniform in its cell, whatever the hash; sets of any n stream
+    in chunks. For dim > 2 the layout is applied to dimension pairs (0, 1), (2, 3), ..., with
+    a 1D Latin set for an odd last dimension; every pair after the first takes its points in
+    the order of a rotated hashed permutation of range(n) (where the grid has more cells than
+    points, every pair takes the cells the first n entries of one of range(m q) name).
     """
 
-    sorts = True
+    sorts = False
+    index_wise = True
 
     def expected_slope(self, smoothness, dim, additive=False):
         """Chiu, Shirley and Wang 1994: 2D jittered cells and Latin rows in each pair of axes;
@@ -80,38 +96,34 @@ class MultiJittered(Sampler):
         return [s for dims in dimension_blocks(dim) if full or len(dims) == 1
                 for s in pair_strata(dims, n, m, q)]
 
-    def _sample_streams(self, n, dim, generators):
-        return compose_blocks(n, dim, generators, self._block)
+    def key_words(self, n, dim):
+        """Six per pair of axes (column and row patterns, their rotations, the cell order's
+        pattern and rotation), two for an odd last axis."""
+        return PAIR_WORDS * (dim // 2) + 2 * (dim % 2)
 
-    @staticmethod
-    def _block(n, width, generators):
-        if width == 1:
-            return latin_rows(n, generators)
+    def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
+        jitter = uniform_range(generators, stop - start, dim, dtype)
         m, q = grid_shape(n)
-        # x: within column i, the q sub-rows are a random permutation over the rows j
-        x_sub = permutation_streams(generators, m, q).transpose(1, 2)
-        # y: within row j, the m sub-columns are a random permutation over the columns i
-        y_sub = permutation_streams(generators, q, m)
-        jitter = uniform_streams(generators, 2, q, m)
-        if kernels.enabled(jitter):
-            points = kernels.mj_assemble(x_sub, y_sub, jitter)
-        else:
-            points = MultiJittered._assemble(x_sub, y_sub, jitter)
-        if m * q == n:
-            return points
-        # n of the m*q cells, chosen uniformly per set: every cell is kept with probability
-        # n / (m*q), so the estimate stays unbiased (a fixed choice would never sample the cells
-        # it drops)
-        kept = permutation_streams(generators, 1, m * q)[:, 0, :n]
-        return points.gather(1, kept.unsqueeze(-1).expand(-1, -1, 2))
-
-    @staticmethod
-    def _assemble(x_sub, y_sub, jitter):
-        """Point (row j, column i) of each set: ``((i + (x_sub + u) / q) / m,
-        (j + (y_sub + v) / m) / q)``, float64 ``(sets, q * m, 2)`` row by row."""
-        sets, q, m = y_sub.shape
-        column = torch.arange(m, dtype=torch.float64).view(1, 1, m)
-        row = torch.arange(q, dtype=torch.float64).view(1, q, 1)
-        x = (column + (x_sub + jitter[:, 0]) / q) / m
-        y = (row + (y_sub + jitter[:, 1]) / m) / q
-        return torch.stack([x, y], dim=-1).reshape(sets, m * q, 2)
+        if dtype == torch.float64 and kernels.enabled(jitter, keys):
+            return kernels.mj_range(jitter, start, n, m, q, keys)
+        index = point_index(start, stop, jitter.device).view(1, -1)
+        cells = m * q
+        for block, dims in enumerate(dimension_blocks(dim)):
+            words = keys[:, PAIR_WORDS * block:PAIR_WORDS * (block + 1)].view(len(keys), -1, 1, 2)
+            lo = dims[0]
+            if len(dims) == 1:  # a 1D Latin set: (pi(i) + u) / n
+                jitter[:, :, lo].add_(rotated_permute(index, n, words[:, 0]).to(dtype)).div_(n)
+                continue
+            cell = index
+            if block or cells != n:
+                cell = rotated_permute(index, n if cells == n else cells, words[:, 2])
+            row = torch.div(cell, m, rounding_mode="floor")
+            column = cell - row * m
+            x_sub = kensler_permute(row, q, indexed_pattern(words[:, 0, :, 0], column),
+                                    rotation=words[:, 1, :, 0])
+            y_sub = kensler_permute(column, m, indexed_pattern(words[:, 0, :, 1], row),
+                                    rotation=words[:, 1, :, 1])
+            x, y = jitter[:, :, lo], jitter[:, :, lo + 1]
+            x.add_(x_sub).div_(q).add_(column).div_(m)
+            y.add_(y_sub).div_(m).add_(row).div_(q)
+        return jitter

@@ -46,7 +46,8 @@ def _xor_shifted(x: torch.Tensor, mask: int, shift: int, scratch: torch.Tensor) 
     return x.bitwise_xor_(shift_right(torch.bitwise_and(x, mask, out=scratch), shift, out=scratch))
 
 
-def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor) -> torch.Tensor:
+def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor,
+                    rotation: torch.Tensor | None = None) -> torch.Tensor:
     """Kensler's ``permute(i, l, p)``: element ``i`` of the permutation of ``range(length)``
     selected by ``pattern`` (Kensler 2013, "Correlated Multi-Jittered Sampling", listing 3).
 
@@ -55,6 +56,13 @@ def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor) -> torc
     ``pattern`` broadcast; both are int64 holding 32-bit words. The hash runs on int32 words
     in place (multiplication wraps modulo 2^32, right shifts are masked to logical ones):
     the same bits as Kensler's unsigned arithmetic, at half the memory traffic of int64.
+
+    Kensler's listing ends by rotating the hashed value by ``pattern mod length``. A
+    ``rotation`` (int64 32-bit words broadcasting like ``pattern``) rotates by ``rotation mod
+    length`` instead: a rotation drawn independently of the pattern makes the image of every
+    ``i`` uniform over ``range(length)`` (up to the ``length / 2^32`` bias of a word taken
+    modulo ``length``), however the hash mixes, so that each point of a layout built on it
+    lies in each of its strata with the same probability.
 
     Raises
     ------
@@ -69,8 +77,9 @@ def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor) -> torc
         if int(low) < 0 or int(high) >= length:
             raise StratbenchValueError(
                 f"kensler_permute: indices must lie in [0, {length}), got {int(low)} ... {int(high)}")
-    if max(i.dim(), pattern.dim()) <= 3 and kernels.enabled(i, pattern):
-        return kernels.kensler_permute(i, length, pattern)
+    offset = pattern if rotation is None else rotation
+    if max(i.dim(), pattern.dim(), offset.dim()) <= 3 and kernels.enabled(i, pattern, offset):
+        return kernels.kensler_permute(i, length, pattern, offset)
     w = length - 1
     for shift in (1, 2, 4, 8, 16):
         w |= w >> shift
@@ -96,7 +105,35 @@ def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor) -> torc
         if length == w + 1:  # a power of two: every hash lands in range, no walking
             break
         todo = from_int32(i) >= length
-    return from_int32(i).add_(p64).remainder_(length)
+    return from_int32(i).add_(offset & MASK32).remainder_(length)
+
+
+def rotated_permute(i: torch.Tensor, length: int, words: torch.Tensor) -> torch.Tensor:
+    """``kensler_permute(i, length, words[..., 0], rotation=words[..., 1])``: the hashed
+    permutation with an independent rotation that the index-wise Latin and multi-jittered
+    layouts use, ``words`` a pair of key words per permutation."""
+    return kensler_permute(i, length, words[..., 0], rotation=words[..., 1])
+
+
+#: murmur3's 32-bit finaliser (Appleby), and the golden-ratio step that spreads its inputs
+_MIX = (0x85EBCA6B, 0xC2B2AE35)
+GOLDEN32 = 0x9E3779B9
+
+
+def mix32(words: torch.Tensor) -> torch.Tensor:
+    """MurmurHash3's finaliser ``fmix32`` of int64 32-bit ``words``: a bijection of 32-bit
+    words in which every input bit flips each output bit with probability close to 1/2."""
+    x = to_int32(words)
+    x.bitwise_xor_(shift_right(x, 16)).mul_(int32_word(_MIX[0]))
+    x.bitwise_xor_(shift_right(x, 13)).mul_(int32_word(_MIX[1]))
+    return from_int32(x.bitwise_xor_(shift_right(x, 16)))
+
+
+def indexed_pattern(pattern: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """A pattern word per entry of ``index`` (int64, broadcasting with ``pattern``):
+    ``mix32(pattern + index * 0x9E3779B9)``, so that each row or column of a layout draws its
+    own hashed permutation from one key word."""
+    return mix32((pattern + index * GOLDEN32) & MASK32)
 
 
 def shuffled_index(index: torch.Tensor, n: int, keys: torch.Tensor,
