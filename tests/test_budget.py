@@ -241,3 +241,41 @@ def test_validate_gives_the_estimate_and_refuses_what_cannot_run(tmp_path, capsy
     err = capsys.readouterr().err
     assert "ns[0]: 10000000000 trials" in err and "more than the memory budget" in err
     assert "estimated about" in err
+
+
+def _tensor_bytes(value) -> int:
+    """Bytes of every tensor a randomization holds (tensors, dataclasses, tuples of them)."""
+    import dataclasses
+
+    if isinstance(value, torch.Tensor):
+        return value.numel() * value.element_size()
+    if dataclasses.is_dataclass(value):
+        return sum(_tensor_bytes(getattr(value, f.name)) for f in dataclasses.fields(value))
+    if isinstance(value, (tuple, list)):
+        return sum(_tensor_bytes(v) for v in value)
+    return 0
+
+
+@pytest.mark.parametrize("name, params", [
+    ("sobol", {"scramble": s}) for s in ("none", "shift", "lms", "owen", "fast_owen")] + [
+    ("halton", {"scramble": s}) for s in ("permute_digits", "owen", "none")] + [
+    ("pmj02", {}), ("lattice", {}), ("kronecker", {}), ("latin_hypercube", {}),
+    ("multi_jittered", {}), ("correlated_multi_jittered", {})])
+def test_key_bytes_bound_what_a_sets_keys_hold(name, params):
+    layout = sb.samplers.get(name, **params)
+    for n, dim in [(2**10, 2), (2**16, 5), (3**7, 3)]:
+        n = layout.round_n(n, dim)
+        keys = layout.draw_keys(n, dim, [torch.Generator().manual_seed(1)])
+        assert _tensor_bytes(keys) <= layout.key_bytes(n, dim), (n, dim)
+
+
+def test_the_plan_counts_each_sets_keys():
+    """Owen's flip table of a set of 2^24 points in dim 2 is 256 MiB: every worker's unit
+    holds one beside its chunk, and a budget below one is refused."""
+    layout = sb.samplers.get("sobol", scramble="owen")
+    n, keys = 2**24, layout.key_bytes(2**24, 2)
+    assert keys >= 2 * 2**24 * 8
+    plan = plan_run(layout, n, 2, 2, 2, 8, 2**31, 2)
+    assert plan.chunks > 1 and plan.unit_bytes >= keys and plan.peak_bytes <= 2**31
+    with pytest.raises(MemoryBudgetError):
+        plan_run(layout, n, 2, 2, 2, 8, keys // 2, 2)

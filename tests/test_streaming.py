@@ -27,8 +27,22 @@ def _default_constructible() -> list[str]:
 
 LAYOUTS = _default_constructible()
 INDEX_WISE = [name for name in LAYOUTS if sb.samplers.get(name).index_wise]
+#: every layout the engine streams, by name or ``name:parameter=value``
 STREAMING = ["independent", "jittered", "grid", "padded", "correlated_multi_jittered",
-             "latin_hypercube"]
+             "latin_hypercube", "multi_jittered", "lattice", "kronecker", "pmj02"] + \
+    [f"sobol:scramble={s}" for s in ("none", "shift", "lms", "owen", "fast_owen")] + \
+    [f"halton:scramble={s}" for s in ("permute_digits", "owen", "none")]
+#: streaming layouts that promise no partition of the cube
+UNSTRATIFIED = {"independent", "kronecker"}
+#: the unrandomized sets (the same in every trial: no unbiased estimate to test)
+RANDOMIZED = [spec for spec in STREAMING if not spec.endswith("scramble=none")]
+
+
+def _layout(spec: str):
+    """The layout a STREAMING entry names."""
+    name, _, parameter = spec.partition(":")
+    params = dict([parameter.split("=")]) if parameter else {}
+    return sb.samplers.get(name, **params)
 
 
 @pytest.fixture
@@ -49,7 +63,8 @@ def product_exp(x):
 
 
 def test_the_required_layouts_stream():
-    assert set(STREAMING) <= set(INDEX_WISE)
+    assert all(_layout(spec).index_wise for spec in STREAMING)
+    assert {spec.partition(":")[0] for spec in STREAMING} <= set(INDEX_WISE)
 
 
 def test_chunk_zero_is_the_trial_stream_and_other_chunks_differ():
@@ -62,7 +77,7 @@ def test_chunk_zero_is_the_trial_stream_and_other_chunks_differ():
 
 
 def _n(name: str, dim: int, target: int) -> int:
-    return sb.samplers.get(name).round_n(target, dim)
+    return _layout(name).round_n(target, dim)
 
 
 @pytest.mark.parametrize("name", LAYOUTS)
@@ -85,13 +100,13 @@ def test_ranges_concatenate_to_the_whole_set(name, dim, small_chunks):
 @pytest.mark.parametrize("name", STREAMING)
 @pytest.mark.parametrize("dim", [2, 3])
 def test_sets_built_in_chunks_keep_their_stratification(name, dim, small_chunks):
-    layout = sb.samplers.get(name)
+    layout = _layout(name)
     n = _n(name, dim, 144)
     assert layout.chunk_count(n, dim) > 3
     points = layout.sample_range(n, dim, 0, n, seed=11, trials=4)
     assert bool(((points > 0) & (points < 1)).all())
     strata = layout.strata(n, dim)
-    assert strata or name == "independent"
+    assert strata or name in UNSTRATIFIED
     for s in strata:
         index = torch.zeros(points.shape[:2], dtype=torch.int64)
         for axis, count in zip(s.dims, s.counts):
@@ -102,11 +117,11 @@ def test_sets_built_in_chunks_keep_their_stratification(name, dim, small_chunks)
             assert bool((filled == s.per_cell).all()), (s, filled)
 
 
-@pytest.mark.parametrize("name", STREAMING)
+@pytest.mark.parametrize("name", RANDOMIZED)
 def test_chunked_estimates_are_unbiased(name, small_chunks):
     dim = 2
     n = _n(name, dim, 100)
-    res = sb.run_trials(product_exp, name, dim=dim, n=n, trials=300, seed=2)
+    res = sb.run_trials(product_exp, _layout(name), dim=dim, n=n, trials=300, seed=2)
     assert res.chunks > 1
     assert abs(res.mean - (math.e - 1) ** 2) <= Z * res.stderr
 
@@ -121,8 +136,9 @@ def test_estimates_are_bit_identical_across_budgets_threads_and_chunkings(name, 
     runs = []
     for threads in (1, 3):
         torch.set_num_threads(threads)
-        for budget in ("1GiB", 20_000, 12_000):
-            res = sb.run_trials(product_exp, name, dim=dim, n=n, trials=5, seed=8,
+        keys = _layout(name).key_bytes(n, dim)  # one trial's keys beside each unit
+        for budget in ("1GiB", 20_000 + 2 * keys, 12_000 + keys):
+            res = sb.run_trials(product_exp, _layout(name), dim=dim, n=n, trials=5, seed=8,
                                 memory_budget=budget)
             runs.append((res.workers, res.estimates))
     workers = [w for w, _ in runs]
@@ -135,8 +151,8 @@ def test_estimates_are_bit_identical_across_budgets_threads_and_chunkings(name, 
 def test_the_engine_evaluates_the_sets_sample_range_gives(name, small_chunks):
     dim = 2
     n = _n(name, dim, 120)
-    res = sb.run_trials(lambda x: x.sum(-1), name, dim=dim, n=n, trials=3, seed=5)
-    points = sb.samplers.get(name).sample_range(n, dim, 0, n, seed=5, trials=3)
+    res = sb.run_trials(lambda x: x.sum(-1), _layout(name), dim=dim, n=n, trials=3, seed=5)
+    points = _layout(name).sample_range(n, dim, 0, n, seed=5, trials=3)
     direct = points.sum(-1).mean(-1)
     assert torch.allclose(res.estimates, direct, rtol=1e-13, atol=0)
 
@@ -158,11 +174,12 @@ def test_float32_draws_its_own_uniforms_inside_the_open_cube(name):
     assert not torch.equal(p32, p64.to(torch.float32))  # a stream of its own, not a rounding
 
 
-@pytest.mark.parametrize("name", STREAMING)
+@pytest.mark.parametrize("name", RANDOMIZED)
 def test_float32_estimates_agree_with_float64_within_their_error(name):
     dim = 2
     n = _n(name, dim, 1024)
-    runs = {dtype: sb.run_trials(product_exp, name, dim=dim, n=n, trials=200, seed=6, dtype=dtype)
+    runs = {dtype: sb.run_trials(product_exp, _layout(name), dim=dim, n=n, trials=200, seed=6,
+                                 dtype=dtype)
             for dtype in (torch.float32, torch.float64)}
     exact = (math.e - 1) ** 2
     for res in runs.values():
@@ -196,11 +213,11 @@ def test_the_device_path_runs_on_the_cpu(device):
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
-@pytest.mark.parametrize("name", STREAMING)
+@pytest.mark.parametrize("name", RANDOMIZED)
 def test_on_a_cuda_device_estimates_match_in_distribution_and_repeat(name):
     dim = 2
     n = _n(name, dim, 4096)
-    a = sb.run_trials(product_exp, name, dim=dim, n=n, trials=200, seed=1, device="cuda")
-    b = sb.run_trials(product_exp, name, dim=dim, n=n, trials=200, seed=1, device="cuda")
+    a = sb.run_trials(product_exp, _layout(name), dim=dim, n=n, trials=200, seed=1, device="cuda")
+    b = sb.run_trials(product_exp, _layout(name), dim=dim, n=n, trials=200, seed=1, device="cuda")
     assert torch.equal(a.estimates, b.estimates)
     assert abs(a.mean - (math.e - 1) ** 2) <= Z * a.stderr

@@ -171,8 +171,11 @@ class Streaming(_Section):
 
     enabled: bool = True
     layouts: list[str] | Literal["all"] = ["independent", "jittered", "grid", "padded",
-                                           "correlated_multi_jittered", "latin_hypercube"]
+                                           "correlated_multi_jittered", "latin_hypercube",
+                                           "multi_jittered", "sobol", "pmj02", "halton",
+                                           "kronecker", "lattice"]
     dim: int = Field(2, gt=0)
+    #: points per trial, or a layout's largest admissible count below it (lattice: 2^20)
     n: int = Field(2**30, gt=0)
     trials: int = Field(2, gt=0)
     limit_gib: float = Field(1.0, gt=0)

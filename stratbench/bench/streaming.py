@@ -2,8 +2,8 @@
 subprocess that reports its own peak resident set (``VmHWM``), and the thread scaling of a
 single big trial.
 
-Each child runs ``run_trials(f, layout, dim=2, n=2**30, trials=2)`` with the default memory
-budget on f = prod cos(x_i) and reports seconds, peak RSS, the estimate and two error bars:
+Each child runs ``run_trials(f, layout, dim=2, n=2**30, trials=2)`` (or the layout's largest
+admissible n below that) with the default memory budget on f = prod cos(x_i) and reports seconds, peak RSS, the estimate and two error bars:
 the standard error of the two trials, and the plain Monte Carlo bound
 sqrt(Var_plain f / (trials * n)), which bounds every unbiased layout here whose variance does
 not exceed plain sampling's (the ``z`` column is the error in units of that bound).
@@ -40,9 +40,11 @@ def child(layout: str, dim: int, n: int, trials: int, seed: int) -> dict:
     """One big run inside the fresh process."""
     import torch
 
+    from .. import samplers
     from ..engine.trials import run_trials
     from ._common import cos_product, cos_product_exact
 
+    n = samplers.get(layout).round_n(n, dim)  # the lattice's table stops at 2^20
     start = time.perf_counter()
     result = run_trials(cos_product, layout, dim=dim, n=n, trials=trials, seed=seed)
     seconds = time.perf_counter() - start

@@ -104,7 +104,7 @@ def plan_run(sampler, n: int, dim: int, trials: int, point_dim: int, itemsize: i
     """
     chunk = sampler.chunk_points(n, dim)
     chunks = -(-n // chunk)
-    per_trial = trial_bytes(chunk, dim, point_dim, itemsize)
+    per_trial = trial_bytes(chunk, dim, point_dim, itemsize) + sampler.key_bytes(n, dim)
     if chunks == 1:
         target = BLOCK_ELEMENTS * getattr(sampler, "block_scale", 1)
         block = max(1, min(target // (n * dim), MAX_BLOCK, trials))
@@ -172,7 +172,7 @@ def estimate_cell(sampler, n: int, dim: int, trials: int, *, point_dim: int | No
     except MemoryBudgetError as exc:
         chunk = sampler.chunk_points(n, dim)
         peak = trials * (_PER_TRIAL + _PER_TRIAL_CHUNK * math.ceil(n / chunk)) + trial_bytes(
-            chunk, dim, point_dim, itemsize)
+            chunk, dim, point_dim, itemsize) + sampler.key_bytes(n, dim)
         seconds = coordinates * cost * 1e-9
         return CellEstimate(peak, seconds, budget, available, False, str(exc), None)
     seconds = coordinates * cost * 1e-9 / plan.workers

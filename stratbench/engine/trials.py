@@ -22,7 +22,7 @@ from ..core.errors import AllocationError, MemoryBudgetError, NonFiniteValueErro
 from .kernels import settle_vector_math
 from ..integrands import Integrand
 from ..samplers import Sampler
-from ..core.streams import chunk_generator, key_generator
+from ..core.streams import chunk_generator
 from ..warps import Warp
 
 
@@ -279,17 +279,14 @@ def run_trials(
     report = _resolve_progress(progress, f"{layout.name} n={n} dim={dim}", n * trials)
     chunk_means = torch.empty(trials, plan.chunks, dtype=torch.float64)
     draw_device = device if layout.index_wise else torch.device("cpu")
-    key_words = layout.key_words(n, dim)  # layouts without key words need no key generators
+    shared_keys = _SharedKeys(layout, n, dim, seed, draw_device, plan.chunks)
 
     def run_unit(unit: int) -> int:
         block, chunk = divmod(unit, plan.chunks)
         first = block * plan.block
         sets = min(plan.block, trials - first)
         indices = range(first_trial + first, first_trial + first + sets)
-        if key_words:
-            keys = layout.draw_keys(n, dim, [key_generator(seed, t, draw_device) for t in indices])
-        else:
-            keys = torch.zeros(sets, 0, dtype=torch.int64, device=draw_device)
+        keys = shared_keys.take(block, indices)
         generators = [chunk_generator(seed, t, chunk, draw_device) for t in indices]
         u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype).to(device)
         x = density.forward(u)
@@ -301,6 +298,7 @@ def run_trials(
             raise _non_finite(values, u, x, first_trial + first, f, layout, density, dim, n,
                               chunk * plan.chunk_points)
         chunk_means[first:first + sets, chunk] = (shift[:, 0] + sums / values.shape[1]).cpu()
+        shared_keys.release(block)
         return sets * values.shape[1]
 
     start = time.perf_counter()
@@ -319,6 +317,46 @@ def run_trials(
         dtype=str(dtype).replace("torch.", ""), exact=f.exact, abs_exact=f.abs_exact,
         block=plan.block, chunks=plan.chunks, workers=plan.workers, peak_bytes=plan.peak_bytes,
     )
+
+
+class _SharedKeys:
+    """The keys of the blocks whose units run: drawn once per block, by the first worker
+    that needs them, and dropped when the block's last chunk is done (a block's chunks are
+    units in a row, so at most one block per worker is held at a time)."""
+
+    def __init__(self, layout, n: int, dim: int, seed: int, device, chunks: int):
+        self.layout, self.n, self.dim, self.seed, self.device = layout, n, dim, seed, device
+        self.chunks = chunks
+        self.lock = threading.Lock()
+        self.held: dict[int, list] = {}  # block -> [ready event, keys, chunks left]
+
+    def take(self, block: int, trials: range):
+        if self.chunks == 1:
+            return self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device)
+        with self.lock:
+            entry = self.held.get(block)
+            first = entry is None
+            if first:
+                entry = self.held[block] = [threading.Event(), None, self.chunks]
+        if first:
+            try:
+                entry[1] = self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device)
+            finally:
+                entry[0].set()
+        entry[0].wait()
+        if entry[1] is None:
+            raise RuntimeError(f"the keys of trials {trials.start} ... {trials.stop - 1} "
+                               "could not be drawn (see the first error)")
+        return entry[1]
+
+    def release(self, block: int) -> None:
+        if self.chunks == 1:
+            return
+        with self.lock:
+            entry = self.held[block]
+            entry[2] -= 1
+            if not entry[2]:
+                del self.held[block]
 
 
 def _run_units(run_unit, plan: Plan, report: Progress | None, total: int, where: str,

@@ -44,7 +44,9 @@ A layout that can build points ``[start, stop)`` of a set without the rest sets
     ``(len(generators), stop - start, dim)`` in ``dtype``: set k's points ``start..stop-1``,
     their per-point randomness drawn only from ``generators[k]``, anything shared by the
     whole set (permutation patterns) taken from ``keys[k]``, the int64 32-bit words
-    :meth:`Sampler.key_words` asks for.
+    :meth:`Sampler.key_words` asks for. A layout whose sets share more than words (a
+    scramble's tables) overrides :meth:`Sampler.draw_keys` to return them, whatever their
+    type, and :meth:`Sampler.key_bytes` to say their size (see :class:`RandomizedSets`).
 
 The engine then cuts each trial into chunks of :meth:`Sampler.chunk_points` points, chunk c
 drawing from a stream of ``(seed, trial, c)`` only, so any n runs in bounded memory, chunks of
@@ -304,6 +306,11 @@ class Sampler(ABC):
         """32-bit words an index-wise layout shares across all chunks of a set (default 0)."""
         return 0
 
+    def key_bytes(self, n: int, dim: int) -> int:
+        """Memory of one set's keys while its chunks are built (the engine's plan counts it
+        in the budget): 8 bytes per key word by default."""
+        return 8 * self.key_words(n, dim)
+
     def draw_keys(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
         """int64 ``(len(generators), key_words)``: each set's key words, row k from
         ``generators[k]`` (on that generator's device)."""
@@ -313,6 +320,17 @@ class Sampler(ABC):
             return torch.zeros(len(generators), 0, dtype=torch.int64, device=device)
         return torch.stack([torch.randint(0, 2**32, (words,), generator=g, dtype=torch.int64,
                                           device=device) for g in generators])
+
+    def keys_of(self, n: int, dim: int, seed: int, trials: range,
+                device: str | torch.device = "cpu"):
+        """The keys that every chunk of trials ``trials`` of ``seed`` shares: :meth:`draw_keys`
+        of each trial's key stream (:func:`~stratbench.core.streams.key_generator`); layouts
+        without key words make no generators."""
+        from ..core.streams import key_generator
+
+        if not self.key_words(n, dim):
+            return torch.zeros(len(trials), 0, dtype=torch.int64, device=device)
+        return self.draw_keys(n, dim, [key_generator(seed, t, device) for t in trials])
 
     def sample_chunk(self, n: int, dim: int, chunk: int, keys: torch.Tensor,
                      generators: list[torch.Generator], dtype: torch.dtype = torch.float64) -> torch.Tensor:
@@ -353,7 +371,7 @@ class Sampler(ABC):
         ...                        s.sample_range(64, 2, 40, 64, seed=3)], dim=1), whole)
         True
         """
-        from ..core.streams import chunk_generator, key_generator
+        from ..core.streams import chunk_generator
 
         self.check(n, dim)
         if not (isinstance(start, int) and isinstance(stop, int) and 0 <= start < stop <= n):
@@ -361,7 +379,7 @@ class Sampler(ABC):
                 f"{self.name}: need 0 <= start < stop <= n={n}, got start={start!r}, stop={stop!r}")
         size = self.chunk_points(n, dim)
         numbers = range(first_trial, first_trial + trials)
-        keys = self.draw_keys(n, dim, [key_generator(seed, t, device) for t in numbers])
+        keys = self.keys_of(n, dim, seed, numbers, device)
         parts = []
         for chunk in range(start // size, (stop - 1) // size + 1):
             generators = [chunk_generator(seed, t, chunk, device) for t in numbers]
@@ -420,3 +438,29 @@ class Sampler(ABC):
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))
         return f"{type(self).__name__}({params})"
+
+
+class RandomizedSets:
+    """Mixin for index-wise layouts whose sets are one randomization of a fixed point set (a
+    scramble, a shift): ``randomize(n, dim, generators)`` draws it, one per generator, and
+    ``points(randomization, n, dim, start, stop)`` forms points ``[start, stop)`` from the
+    indices and the randomization alone.
+
+    The randomization is each set's keys, drawn on the CPU from the trial's own stream (that
+    of chunk 0), so a set built whole, in chunks or through :meth:`Sampler.sample` with the
+    trial's generator is the same set; the chunks draw nothing of their own. Put it before
+    :class:`Sampler` in the bases.
+    """
+
+    index_wise = True
+
+    def keys_of(self, n, dim, seed, trials, device="cpu"):
+        from ..core.streams import chunk_generator
+
+        return self.randomize(n, dim, [chunk_generator(seed, t, 0) for t in trials])
+
+    def draw_keys(self, n, dim, generators):
+        return self.randomize(n, dim, generators)
+
+    def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
+        return self.points(keys, n, dim, start, stop)

@@ -161,6 +161,17 @@ def gray_word(columns: torch.Tensor, index: int, base: torch.Tensor | None = Non
     return word
 
 
+def words_at(columns: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """Points ``index`` (any int64 indices below 2^m, ``(sets, count)``) of the net of
+    :func:`index_words`, each formed from its own index: int64 ``(sets, count, dim)`` from
+    columns ``(1, dim, m)``, one pass per index digit."""
+    gray = (index ^ (index >> 1)).unsqueeze(-1)
+    out = torch.zeros(*index.shape, columns.shape[1], dtype=torch.int64, device=index.device)
+    for j in range(columns.shape[2]):
+        out ^= columns[:, None, :, j] * ((gray >> j) & 1)
+    return out
+
+
 def _gray_block(columns: torch.Tensor, k: int, first: torch.Tensor, out: torch.Tensor) -> None:
     """``out[:, r] = first ^ word(g(r))`` for r < 2^k, word(g) the XOR of the columns at the
     set bits of g.

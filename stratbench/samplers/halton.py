@@ -10,7 +10,7 @@ import torch
 
 from ..core.params import choice
 from . import digital, kernels, rates
-from .base import Sampler, Stratification
+from .base import RandomizedSets, Sampler, Stratification
 
 #: dimensions supported: one prime base each (2, 3, 5, ..., 8161)
 MAX_DIM = 1024
@@ -103,7 +103,7 @@ class _Uniforms:
         return block.reshape(self.uniforms.shape[0], *shape)
 
 
-class Halton(Sampler):
+class Halton(RandomizedSets, Sampler):
     """Halton points in the first prime bases (2, 3, 5, ...), any n, up to 1024 dimensions.
 
     Coordinate d of point i is the radical inverse of i in the d-th prime b: the base-b digits
@@ -298,5 +298,18 @@ class Halton(Sampler):
         k = digits.start  # one nested level k: the node i mod b^k, then digit k
         return (indices % base**k) * base + (indices // base**k) % base
 
-    def _sample_streams(self, n, dim, generators):
-        return self.points(self.randomize(n, dim, generators), n, dim)
+    def key_bytes(self, n, dim):
+        """At most: the uniforms drawn and the look-up tables folded from them, per base.
+        permute_digits holds a few tables of at most :data:`CHUNK_ENTRIES` entries per
+        dimension; owen's nested tables and per-point tails grow like n."""
+        if self.scramble == "none":
+            return 0
+        total = 0
+        for base in primes()[:dim]:
+            if self.scramble == "permute_digits":
+                per_chunk = max(1, int(math.log(CHUNK_ENTRIES) / math.log(base) + 1e-9))
+                tables = -(-significant_digits(base) // per_chunk) * CHUNK_ENTRIES + 1
+                total += self._draws(n, base) + tables
+            else:
+                total += 2 * self._draws(n, base) + max(CHUNK_ENTRIES, 2 * n)
+        return 8 * total

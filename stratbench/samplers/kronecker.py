@@ -11,7 +11,8 @@ import torch
 from ..core.errors import StratbenchValueError
 from ..core.params import real_or_list
 from . import rates
-from .base import Sampler
+from .base import RandomizedSets, Sampler
+from .lattice import _shifts
 
 #: a given alpha_j is refused as rational when a fraction p/q with q <= this lies within
 #: RATIONAL_TOLERANCE of it (the sequence would then repeat, or nearly repeat, after q points)
@@ -48,7 +49,7 @@ def rational_approximation(alpha: float) -> Fraction | None:
     return best if abs(float(best) - value) <= RATIONAL_TOLERANCE else None
 
 
-class Kronecker(Sampler):
+class Kronecker(RandomizedSets, Sampler):
     """Kronecker sequence with a uniform random shift per trial: x_i = frac(i alpha + shift).
 
     Index-wise and extensible: any n, and point i depends only on i (:meth:`points_at`).
@@ -116,10 +117,21 @@ class Kronecker(Sampler):
         """
         return _shifted(_orbit(self.generator(shifts.shape[-1]), index), shifts)
 
-    def _sample_streams(self, n, dim, generators):
-        shifts = torch.stack([torch.rand(dim, generator=g, dtype=torch.float64)
-                              for g in generators])
-        return _shifted(_prefix(self.generator(dim), n), shifts)
+    def randomize(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
+        """One uniform shift per set: float64 ``(len(generators), dim)``."""
+        return _shifts(generators, dim)
+
+    def key_bytes(self, n, dim):
+        return 8 * dim
+
+    def points(self, shifts: torch.Tensor, n: int, dim: int, start: int = 0,
+               stop: int | None = None) -> torch.Tensor:
+        """Points ``[start, stop)`` under each shift of :meth:`randomize`: float64
+        ``(sets, stop - start, dim)`` (a whole set from the prefix cached for ``n``)."""
+        stop = n if stop is None else stop
+        if start == 0 and stop == n:
+            return _shifted(_prefix(self.generator(dim), n), shifts)
+        return self.points_at(torch.arange(start, stop, dtype=torch.int64), shifts)
 
 
 def _orbit(alpha: tuple[float, ...], index: torch.Tensor) -> torch.Tensor:

@@ -11,7 +11,7 @@ import torch
 from ..core.errors import StratbenchTypeError, StratbenchValueError
 from ..core.params import choice, positive_int, real, vector as real_vector
 from . import rates
-from .base import Sampler, Stratification
+from .base import RandomizedSets, Sampler, Stratification
 from .lattice_cbc import MAX_LOG2_N, cached_vector
 
 #: components built by default (the CBC prefix property: the first d of a longer vector are the
@@ -33,7 +33,7 @@ def tent(x: torch.Tensor) -> torch.Tensor:
     return x.mul_(2.0).sub_(1.0).abs_().neg_().add_(1.0)
 
 
-class Lattice(Sampler):
+class Lattice(RandomizedSets, Sampler):
     """Rank-1 lattice rule x_i = frac(i z / n + shift), n = 2^m, one uniform shift per trial.
 
     The Cranley-Patterson shift makes the estimate unbiased. The generating vector z is built
@@ -171,11 +171,27 @@ class Lattice(Sampler):
         x.sub_((x >= 1.0).to(x.dtype))  # base and shift lie in [0, 1): one wrap at most
         return tent(x) if self.periodize == "tent" else x
 
-    def _sample_streams(self, n, dim, generators):
-        shifts = torch.stack([torch.rand(dim, generator=g, dtype=torch.float64)
-                              for g in generators])
-        z = tuple(int(v) for v in self.generating_vector(dim) % n)
-        return self._shifted(_rule(z, n), shifts)
+    def randomize(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
+        """One uniform shift per set: float64 ``(len(generators), dim)``."""
+        return _shifts(generators, dim)
+
+    def key_bytes(self, n, dim):
+        return 8 * dim
+
+    def points(self, shifts: torch.Tensor, n: int, dim: int, start: int = 0,
+               stop: int | None = None) -> torch.Tensor:
+        """Points ``[start, stop)`` of the rule under each shift of :meth:`randomize`: float64
+        ``(sets, stop - start, dim)`` (a whole set from the rule cached for ``n``)."""
+        stop = n if stop is None else stop
+        if start == 0 and stop == n:
+            z = tuple(int(v) for v in self.generating_vector(dim) % n)
+            return self._shifted(_rule(z, n), shifts)
+        return self.points_at(torch.arange(start, stop, dtype=torch.int64), n, shifts)
+
+
+def _shifts(generators: list[torch.Generator], dim: int) -> torch.Tensor:
+    """One uniform shift in [0, 1)^dim per generator: float64 ``(len(generators), dim)``."""
+    return torch.stack([torch.rand(dim, generator=g, dtype=torch.float64) for g in generators])
 
 
 @functools.lru_cache(maxsize=4)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import torch
 
 from . import digital, kernels, rates
-from .base import Sampler, Stratification
+from .base import RandomizedSets, Sampler, Stratification
 from .sobol import PowerOfTwoCounts, direction_words
 
 
@@ -20,7 +20,7 @@ class PMJ02Randomization:
     keys: torch.Tensor
 
 
-class PMJ02(PowerOfTwoCounts, Sampler):
+class PMJ02(PowerOfTwoCounts, RandomizedSets, Sampler):
     """Progressive multi-jittered (0,2) sequences (Christensen, Kensler and Kilpatrick 2018),
     a fresh randomization per trial, n = 2^m <= 2^30.
 
@@ -115,12 +115,15 @@ class PMJ02(PowerOfTwoCounts, Sampler):
             if pair == 0:
                 raw = digital.index_words(columns, start, stop)[:, :, :width]
             else:
-                if unscrambled is None:  # the n unscrambled points, shared by every set and pair
-                    unscrambled = digital.index_words(columns, 0, n)[0]
                 shuffle = dim + pair - 1
                 order = self._shuffle(table[:, :, shuffle : shuffle + 1], keys[:, shuffle : shuffle + 1],
                                       start, stop, m)
-                raw = unscrambled[order][:, :, :width]
+                if stop - start < n:  # a chunk: the points its shuffled indices name
+                    raw = digital.words_at(columns, order)[:, :, :width]
+                else:
+                    if unscrambled is None:  # the n unscrambled points, shared by every set and pair
+                        unscrambled = digital.index_words(columns, 0, n)[0]
+                    raw = unscrambled[order][:, :, :width]
             out[:, :, dims] = digital.owen_unit(raw, table[:, :, dims], m, keys[:, dims])
         return out
 
@@ -134,5 +137,7 @@ class PMJ02(PowerOfTwoCounts, Sampler):
         scrambled = digital.owen_scramble(words, table, m, keys)[:, :, 0]
         return digital.logical_shift_right(scrambled, digital.WORD - m)
 
-    def _sample_streams(self, n, dim, generators):
-        return self.points(self.randomize(n, dim, generators), n, dim)
+    def key_bytes(self, n, dim):
+        """The flip tables (2^min(m, 24) + 1 words per column)."""
+        columns = dim + (dim + 1) // 2 - 1
+        return 8 * columns * ((1 << min(n.bit_length() - 1, digital.TABLE_DEPTH)) + 1)

@@ -10,7 +10,7 @@ from torch.quasirandom import SobolEngine
 
 from ..core.params import choice
 from . import digital, kernels, rates
-from .base import Sampler, Stratification
+from .base import RandomizedSets, Sampler, Stratification
 
 #: digits of the index and of each direction number in torch's table
 INDEX_DIGITS = SobolEngine.MAXBIT  # 30
@@ -82,7 +82,7 @@ class SobolRandomization:
         return self.words.shape[0]
 
 
-class Sobol(PowerOfTwoCounts, Sampler):
+class Sobol(PowerOfTwoCounts, RandomizedSets, Sampler):
     """Sobol' points, n = 2^m <= 2^30, in up to 21201 dimensions; one randomization per trial.
 
     Directions are Joe and Kuo's (2008) ``new-joe-kuo-6.21201`` table as torch's
@@ -265,5 +265,8 @@ class Sobol(PowerOfTwoCounts, Sampler):
         return digital.integers_to_unit(digital.fast_owen_scramble(
             raw, words[:, :, 0], words[:, :, 1], digits=digital.DIGITS))
 
-    def _sample_streams(self, n, dim, generators):
-        return self.points(self.randomize(n, dim, generators), n, dim)
+    def key_bytes(self, n, dim):
+        """The randomization's words, and Owen's flip table of 2^min(m, 24) words per
+        dimension."""
+        table = 1 << min(n.bit_length() - 1, digital.TABLE_DEPTH) if self.scramble == "owen" else 0
+        return 8 * dim * (_WORDS[self.scramble] + table)
