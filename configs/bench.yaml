@@ -60,9 +60,10 @@ memory:                  # peak RSS in a fresh subprocess, run first (skip with 
 
 streaming:               # any n in bounded memory (skip with --no-memory)
   enabled: true
-  layouts: [independent, jittered, grid, padded, correlated_multi_jittered, latin_hypercube]
+  layouts: [independent, jittered, grid, padded, correlated_multi_jittered, latin_hypercube,
+            multi_jittered, sobol, pmj02, halton, kronecker, lattice]
   dim: 2
-  n: 1073741824          # 2^30 points per trial, each layout in a fresh subprocess
+  n: 1073741824          # 2^30 points per trial (lattice: its largest, 2^20), each layout in a fresh subprocess
   trials: 2
   limit_gib: 1.0
   timeout_s: 3600

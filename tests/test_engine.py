@@ -34,7 +34,8 @@ def test_estimates_are_bit_identical_for_any_memory_budget(name):
     dim = 3
     n = sb.samplers.get(name).round_n(512, dim)
     layout = sb.samplers.get(name)
-    one_unit = trial_bytes(layout.chunk_points(n, dim), dim, dim, 8) + 13 * 8 * (2 + layout.chunk_count(n, dim))
+    one_unit = (trial_bytes(layout.chunk_points(n, dim), dim, dim, 8) + layout.key_bytes(n, dim)
+                + 13 * 8 * (2 + layout.chunk_count(n, dim)))
     budgets = ["1GiB", 64 * 2**20, one_unit * 3, one_unit]
     assert plan_run(layout, n, dim, 13, dim, 8, one_unit, 2).block == 1
     for f in (product_exp, lambda x: (x ** -0.3).sum(-1), lambda x: torch.cos(7 * x).prod(-1)):
