@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..core.errors import StratbenchTypeError
 from ..core.registry import Registry
 from ..core.numerics import open_unit_interval
-from .base import Sampler, Stratification
+from .base import RandomizedSets, Sampler, Stratification
 from .correlated_multi_jittered import CorrelatedMultiJittered
 from .from_file import FromFile
 from .grid import Grid
@@ -61,5 +61,5 @@ def resolve(sampler: str | Sampler) -> Sampler:
     raise StratbenchTypeError(f"sampler must be a registered name or a Sampler, got {type(sampler).__name__}")
 
 
-__all__ = ["Sampler", "Stratification", "open_unit_interval", "register", "names", "get",
-           "lookup", "parameters", "resolve", "registry", "buildable"]
+__all__ = ["Sampler", "RandomizedSets", "Stratification", "open_unit_interval", "register",
+           "names", "get", "lookup", "parameters", "resolve", "registry", "buildable"]
