@@ -4,9 +4,9 @@ Optional: with numba installed (``pip install 'stratbench[fast]'``) the Gray-cod
 scrambles and hashes of :mod:`stratbench.samplers.digital` (Sobol', pmj02), Halton's digit
 tables, Kensler's permutation, the sorts of short rows of random keys and whole chunks of the
 Latin, multi-jittered and correlated multi-jittered layouts each run as one compiled loop per
-call instead of a dozen or more passes of torch operations over the points. Each loop computes, bit for bit, what the torch operations it
-replaces compute (tested on both paths): the points and estimates of a seed do not depend on
-whether numba is installed. The torch operations stay the reference and the path on every
+call instead of a dozen or more passes of torch operations over the points. Each loop
+computes, bit for bit, what the torch operations it replaces compute (tested on both paths):
+the points and estimates of a seed do not depend on whether numba is installed. The torch operations stay the reference and the path on every
 other device, and are used everywhere when the environment variable ``STRATBENCH_KERNELS``
 is ``torch``.
 

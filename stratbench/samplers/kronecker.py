@@ -12,7 +12,8 @@ from ..core.errors import StratbenchValueError
 from ..core.params import real_or_list
 from . import rates
 from .base import RandomizedSets, Sampler
-from .lattice import _shifts
+from .cells import uniform_streams
+from .digital import point_range
 
 #: a given alpha_j is refused as rational when a fraction p/q with q <= this lies within
 #: RATIONAL_TOLERANCE of it (the sequence would then repeat, or nearly repeat, after q points)
@@ -119,7 +120,7 @@ class Kronecker(RandomizedSets, Sampler):
 
     def randomize(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
         """One uniform shift per set: float64 ``(len(generators), dim)``."""
-        return _shifts(generators, dim)
+        return uniform_streams(generators, dim)
 
     def key_bytes(self, n, dim):
         return 8 * dim
@@ -128,7 +129,7 @@ class Kronecker(RandomizedSets, Sampler):
                stop: int | None = None) -> torch.Tensor:
         """Points ``[start, stop)`` under each shift of :meth:`randomize`: float64
         ``(sets, stop - start, dim)`` (a whole set from the prefix cached for ``n``)."""
-        stop = n if stop is None else stop
+        stop = point_range(self.name, n, start, stop)
         if start == 0 and stop == n:
             return _shifted(_prefix(self.generator(dim), n), shifts)
         return self.points_at(torch.arange(start, stop, dtype=torch.int64), shifts)

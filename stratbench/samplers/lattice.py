@@ -12,6 +12,8 @@ from ..core.errors import StratbenchTypeError, StratbenchValueError
 from ..core.params import choice, positive_int, real, vector as real_vector
 from . import rates
 from .base import RandomizedSets, Sampler, Stratification
+from .cells import uniform_streams
+from .digital import point_range
 from .lattice_cbc import MAX_LOG2_N, cached_vector
 
 #: components built by default (the CBC prefix property: the first d of a longer vector are the
@@ -173,7 +175,7 @@ class Lattice(RandomizedSets, Sampler):
 
     def randomize(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
         """One uniform shift per set: float64 ``(len(generators), dim)``."""
-        return _shifts(generators, dim)
+        return uniform_streams(generators, dim)
 
     def key_bytes(self, n, dim):
         return 8 * dim
@@ -182,16 +184,11 @@ class Lattice(RandomizedSets, Sampler):
                stop: int | None = None) -> torch.Tensor:
         """Points ``[start, stop)`` of the rule under each shift of :meth:`randomize`: float64
         ``(sets, stop - start, dim)`` (a whole set from the rule cached for ``n``)."""
-        stop = n if stop is None else stop
+        stop = point_range(self.name, n, start, stop)
         if start == 0 and stop == n:
             z = tuple(int(v) for v in self.generating_vector(dim) % n)
             return self._shifted(_rule(z, n), shifts)
         return self.points_at(torch.arange(start, stop, dtype=torch.int64), n, shifts)
-
-
-def _shifts(generators: list[torch.Generator], dim: int) -> torch.Tensor:
-    """One uniform shift in [0, 1)^dim per generator: float64 ``(len(generators), dim)``."""
-    return torch.stack([torch.rand(dim, generator=g, dtype=torch.float64) for g in generators])
 
 
 @functools.lru_cache(maxsize=4)
