@@ -11,9 +11,8 @@ import torch
 from ..core.errors import StratbenchValueError
 from ..core.params import real_or_list
 from . import rates
-from .base import RandomizedSets, Sampler
-from .cells import uniform_streams
-from .digital import point_range
+from .base import Sampler
+from .shifted import ShiftedSets
 
 #: a given alpha_j is refused as rational when a fraction p/q with q <= this lies within
 #: RATIONAL_TOLERANCE of it (the sequence would then repeat, or nearly repeat, after q points)
@@ -50,7 +49,7 @@ def rational_approximation(alpha: float) -> Fraction | None:
     return best if abs(float(best) - value) <= RATIONAL_TOLERANCE else None
 
 
-class Kronecker(RandomizedSets, Sampler):
+class Kronecker(ShiftedSets, Sampler):
     """Kronecker sequence with a uniform random shift per trial: x_i = frac(i alpha + shift).
 
     Index-wise and extensible: any n, and point i depends only on i (:meth:`points_at`).
@@ -116,23 +115,14 @@ class Kronecker(RandomizedSets, Sampler):
         frac(i alpha) is computed as frac(i alpha_high) + i alpha_low with alpha_high the top
         :data:`SPLIT_BITS` bits of alpha, so the integer-sized product i * alpha_high is exact.
         """
-        return _shifted(_orbit(self.generator(shifts.shape[-1]), index), shifts)
+        return self.shifted(_orbit(self.generator(shifts.shape[-1]), index), shifts)
 
-    def randomize(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
-        """One uniform shift per set: float64 ``(len(generators), dim)``."""
-        return uniform_streams(generators, dim)
+    def base_points(self, index: torch.Tensor, n: int, dim: int) -> torch.Tensor:
+        """frac(i alpha) at the indices: float64 ``(k, dim)``."""
+        return _orbit(self.generator(dim), index)
 
-    def key_bytes(self, n, dim):
-        return 8 * dim
-
-    def points(self, shifts: torch.Tensor, n: int, dim: int, start: int = 0,
-               stop: int | None = None) -> torch.Tensor:
-        """Points ``[start, stop)`` under each shift of :meth:`randomize`: float64
-        ``(sets, stop - start, dim)`` (a whole set from the prefix cached for ``n``)."""
-        stop = point_range(self.name, n, start, stop)
-        if start == 0 and stop == n:
-            return _shifted(_prefix(self.generator(dim), n), shifts)
-        return self.points_at(torch.arange(start, stop, dtype=torch.int64), shifts)
+    def whole_base(self, n: int, dim: int) -> torch.Tensor:
+        return _prefix(self.generator(dim), n)
 
 
 def _orbit(alpha: tuple[float, ...], index: torch.Tensor) -> torch.Tensor:
@@ -151,8 +141,3 @@ def _orbit(alpha: tuple[float, ...], index: torch.Tensor) -> torch.Tensor:
 def _prefix(alpha: tuple[float, ...], n: int) -> torch.Tensor:
     """frac(i alpha) for i < n, reused by every call."""
     return _orbit(alpha, torch.arange(n, dtype=torch.int64))
-
-
-def _shifted(base: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
-    x = base.unsqueeze(0) + shifts.unsqueeze(1)
-    return x.sub_((x >= 1.0).to(x.dtype))  # both lie in [0, 1): one wrap at most

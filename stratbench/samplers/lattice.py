@@ -11,9 +11,8 @@ import torch
 from ..core.errors import StratbenchTypeError, StratbenchValueError
 from ..core.params import choice, positive_int, real, vector as real_vector
 from . import rates
-from .base import RandomizedSets, Sampler, Stratification
-from .cells import uniform_streams
-from .digital import point_range
+from .base import Sampler, Stratification
+from .shifted import ShiftedSets
 from .lattice_cbc import MAX_LOG2_N, cached_vector
 
 #: components built by default (the CBC prefix property: the first d of a longer vector are the
@@ -35,7 +34,7 @@ def tent(x: torch.Tensor) -> torch.Tensor:
     return x.mul_(2.0).sub_(1.0).abs_().neg_().add_(1.0)
 
 
-class Lattice(RandomizedSets, Sampler):
+class Lattice(ShiftedSets, Sampler):
     """Rank-1 lattice rule x_i = frac(i z / n + shift), n = 2^m, one uniform shift per trial.
 
     The Cranley-Patterson shift makes the estimate unbiased. The generating vector z is built
@@ -163,32 +162,19 @@ class Lattice(RandomizedSets, Sampler):
         torch.Tensor
             float64 ``(sets, k, dim)`` in [0, 1].
         """
-        dim = shifts.shape[-1]
+        return self.shifted(self.base_points(index, n, shifts.shape[-1]), shifts)
+
+    def base_points(self, index: torch.Tensor, n: int, dim: int) -> torch.Tensor:
+        """The unshifted rule {i z / n} at the indices: float64 ``(k, dim)``, exact."""
         z = torch.from_numpy(self.generating_vector(dim) % n)
-        base = (index.view(-1, 1) * z).remainder_(n).to(torch.float64).div_(n)  # exact
-        return self._shifted(base, shifts)
+        return (index.view(-1, 1) * z).remainder_(n).to(torch.float64).div_(n)
 
-    def _shifted(self, base: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
-        x = base.unsqueeze(0) + shifts.unsqueeze(1)
-        x.sub_((x >= 1.0).to(x.dtype))  # base and shift lie in [0, 1): one wrap at most
+    def whole_base(self, n: int, dim: int) -> torch.Tensor:
+        return _rule(tuple(int(v) for v in self.generating_vector(dim) % n), n)
+
+    def shifted(self, base: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
+        x = super().shifted(base, shifts)
         return tent(x) if self.periodize == "tent" else x
-
-    def randomize(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
-        """One uniform shift per set: float64 ``(len(generators), dim)``."""
-        return uniform_streams(generators, dim)
-
-    def key_bytes(self, n, dim):
-        return 8 * dim
-
-    def points(self, shifts: torch.Tensor, n: int, dim: int, start: int = 0,
-               stop: int | None = None) -> torch.Tensor:
-        """Points ``[start, stop)`` of the rule under each shift of :meth:`randomize`: float64
-        ``(sets, stop - start, dim)`` (a whole set from the rule cached for ``n``)."""
-        stop = point_range(self.name, n, start, stop)
-        if start == 0 and stop == n:
-            z = tuple(int(v) for v in self.generating_vector(dim) % n)
-            return self._shifted(_rule(z, n), shifts)
-        return self.points_at(torch.arange(start, stop, dtype=torch.int64), n, shifts)
 
 
 @functools.lru_cache(maxsize=4)
