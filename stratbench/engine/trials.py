@@ -286,8 +286,8 @@ def run_trials(
         first = block * plan.block
         sets = min(plan.block, trials - first)
         indices = range(first_trial + first, first_trial + first + sets)
-        keys = shared_keys.take(block, indices)
         generators = [chunk_generator(seed, t, chunk, draw_device) for t in indices]
+        keys = shared_keys.take(block, indices, generators if chunk == 0 else None)
         u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype).to(device)
         x = density.forward(u)
         values = f(x) if density.is_identity else f(x) * density.weight(u, x)
@@ -330,9 +330,11 @@ class _SharedKeys:
         self.lock = threading.Lock()
         self.held: dict[int, list] = {}  # block -> [ready event, keys, chunks left]
 
-    def take(self, block: int, trials: range):
+    def take(self, block: int, trials: range, streams: list | None):
+        """The block's keys; ``streams``: its trials' fresh chunk-0 generators, if the caller
+        has them (:meth:`~stratbench.samplers.Sampler.keys_of`)."""
         if self.chunks == 1:
-            return self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device)
+            return self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device, streams)
         with self.lock:
             entry = self.held.get(block)
             first = entry is None
@@ -340,7 +342,8 @@ class _SharedKeys:
                 entry = self.held[block] = [threading.Event(), None, self.chunks]
         if first:
             try:
-                entry[1] = self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device)
+                entry[1] = self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device,
+                                               streams)
             finally:
                 entry[0].set()
         entry[0].wait()

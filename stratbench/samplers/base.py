@@ -322,10 +322,12 @@ class Sampler(ABC):
                                           device=device) for g in generators])
 
     def keys_of(self, n: int, dim: int, seed: int, trials: range,
-                device: str | torch.device = "cpu"):
+                device: str | torch.device = "cpu", streams: list | None = None):
         """The keys that every chunk of trials ``trials`` of ``seed`` shares: :meth:`draw_keys`
         of each trial's key stream (:func:`~stratbench.core.streams.key_generator`); layouts
-        without key words make no generators."""
+        without key words make no generators. ``streams``, when the caller has them, are the
+        trials' fresh chunk-0 generators, which a layout whose keys come from the trial
+        streams (:class:`RandomizedSets`) draws from instead of seeding them again."""
         from ..core.streams import key_generator
 
         if not self.key_words(n, dim):
@@ -454,10 +456,12 @@ class RandomizedSets:
 
     index_wise = True
 
-    def keys_of(self, n, dim, seed, trials, device="cpu"):
+    def keys_of(self, n, dim, seed, trials, device="cpu", streams=None):
         from ..core.streams import chunk_generator
 
-        return self.randomize(n, dim, [chunk_generator(seed, t, 0) for t in trials])
+        if streams is None or any(g.device.type != "cpu" for g in streams):
+            streams = [chunk_generator(seed, t, 0) for t in trials]
+        return self.randomize(n, dim, streams)
 
     def draw_keys(self, n, dim, generators):
         return self.randomize(n, dim, generators)
