@@ -243,17 +243,21 @@ def test_validate_gives_the_estimate_and_refuses_what_cannot_run(tmp_path, capsy
     assert "estimated about" in err
 
 
-def _tensor_bytes(value) -> int:
-    """Bytes of every tensor a randomization holds (tensors, dataclasses, tuples of them)."""
+def _storages(value, found: dict) -> dict:
+    """The memory behind every tensor a randomization holds (tensors, dataclasses, tuples of
+    them), by storage: a view keeps its whole base alive."""
     import dataclasses
 
     if isinstance(value, torch.Tensor):
-        return value.numel() * value.element_size()
-    if dataclasses.is_dataclass(value):
-        return sum(_tensor_bytes(getattr(value, f.name)) for f in dataclasses.fields(value))
-    if isinstance(value, (tuple, list)):
-        return sum(_tensor_bytes(v) for v in value)
-    return 0
+        storage = value.untyped_storage()
+        found[storage.data_ptr()] = storage.nbytes()
+    elif dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            _storages(getattr(value, f.name), found)
+    elif isinstance(value, (tuple, list)):
+        for v in value:
+            _storages(v, found)
+    return found
 
 
 @pytest.mark.parametrize("name, params", [
@@ -261,12 +265,20 @@ def _tensor_bytes(value) -> int:
     ("halton", {"scramble": s}) for s in ("permute_digits", "owen", "none")] + [
     ("pmj02", {}), ("lattice", {}), ("kronecker", {}), ("latin_hypercube", {}),
     ("multi_jittered", {}), ("correlated_multi_jittered", {})])
-def test_key_bytes_bound_what_a_sets_keys_hold(name, params):
+@pytest.mark.parametrize("path", ["auto", "torch"])
+def test_key_bytes_bound_what_a_sets_keys_hold(name, params, path, monkeypatch):
+    """The memory a set's keys keep alive, on the compiled and the torch path, up to Owen's
+    full table depth (2^24 points)."""
+    from stratbench.samplers import kernels
+
+    monkeypatch.setenv(kernels.ENVIRONMENT, path)
     layout = sb.samplers.get(name, **params)
-    for n, dim in [(2**10, 2), (2**16, 5), (3**7, 3)]:
+    sizes = [(2**10, 2), (2**16, 5), (3**7, 3)] + ([(2**25, 1)] if name in ("sobol", "pmj02") else [])
+    for n, dim in sizes:
         n = layout.round_n(n, dim)
         keys = layout.draw_keys(n, dim, [torch.Generator().manual_seed(1)])
-        assert _tensor_bytes(keys) <= layout.key_bytes(n, dim), (n, dim)
+        held = sum(_storages(keys, {}).values())
+        assert held <= layout.key_bytes(n, dim), (n, dim, held)
 
 
 def test_the_plan_counts_each_sets_keys():

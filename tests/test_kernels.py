@@ -191,7 +191,10 @@ def test_chunked_layouts_give_the_same_points_on_both_paths(torch_path):
     """Sets built in chunks take Kensler's permutations (LHS) and the per-chunk CMJ path."""
     for name in ("latin_hypercube", "multi_jittered", "correlated_multi_jittered"):
         layout = sb.samplers.get(name)
-        n = 3 * layout.chunk_points(2**22, 2) // 2
-        assert layout.chunk_count(n, 2) >= 2, f"{name} builds n={n} in one chunk"
-        ours = layout.sample_range(n, 2, n - 5000, n, seed=1)
-        assert torch.equal(ours, torch_path(lambda: layout.sample_range(n, 2, n - 5000, n, seed=1)))
+        # an exact grid in 2D; pair shuffles and an odd last axis in 5D; a grid with more
+        # cells than points (131075 = 25 x 5243)
+        for n, dim in [(3 * layout.chunk_points(2**22, 2) // 2, 2), (60000, 5), (131075, 2)]:
+            assert layout.chunk_count(n, dim) >= 2, f"{name} builds n={n} in one chunk"
+            ours = layout.sample_range(n, dim, n - 5000, n, seed=1)
+            assert torch.equal(ours, torch_path(lambda: layout.sample_range(n, dim, n - 5000, n,
+                                                                            seed=1)))

@@ -321,10 +321,10 @@ def _multi_jittered_support(point, axis):
     ("multi_jittered", 16, 5, _multi_jittered_support),
 ])
 def test_each_point_lies_in_each_of_its_strata_equally_often(name, n, dim, support):
-    """The hashed permutations are rotated by independent key words, so a fixed point's 1D
-    stratum on every axis is uniform over the strata it may occupy: a chi-square test per
-    (point, axis), with a Bonferroni split of the 1e-4 false-alarm rate, after checking that
-    no trial puts it elsewhere."""
+    """A fixed point's 1D stratum on every axis is uniform over the strata it may occupy (what
+    the rotations by independent key words guarantee; Kensler's own rotation would pass this
+    test as well): a chi-square test per (point, axis), with a Bonferroni split of the 1e-4
+    false-alarm rate, after checking that no trial puts it elsewhere."""
     from scipy.stats import chisquare
 
     trials = 8000
@@ -354,3 +354,20 @@ def test_multi_jittered_shuffles_each_column_on_its_own():
     assert int((mj[:, :, 0] == mj[:, :, 1]).all(-1).sum()) <= 2
     cmj = sub_rows("correlated_multi_jittered")
     assert bool((cmj == cmj[:, :, :1]).all())
+
+
+@pytest.mark.parametrize("name, params, n", [
+    ("latin_hypercube", {}, 2**32 + 1),
+    ("multi_jittered", {}, 2**33),
+    ("correlated_multi_jittered", {}, 2**33),
+    ("correlated_multi_jittered", {"aspect": 2.0}, 2**32 - 1),  # 2^32 + 54837 cells
+])
+def test_permuted_ranges_past_32_bits_are_refused_before_anything_runs(name, params, n):
+    """Kensler's permutation covers 2^32 entries: a set or grid past that is not admitted,
+    and the message names the largest count that is."""
+    layout = sb.samplers.get(name, **params)
+    assert layout.admits(2**20, 2) and not layout.admits(n, 2)
+    with pytest.raises(InadmissibleSampleCount, match="32-bit") as info:
+        layout.check(n, 2)
+    nearest = info.value.nearest[0]
+    assert nearest < n and layout.admits(nearest, 2) and layout.permuted_length(nearest) <= 2**32

@@ -221,3 +221,26 @@ def test_on_a_cuda_device_estimates_match_in_distribution_and_repeat(name):
     b = sb.run_trials(product_exp, _layout(name), dim=dim, n=n, trials=200, seed=1, device="cuda")
     assert torch.equal(a.estimates, b.estimates)
     assert abs(a.mean - (math.e - 1) ** 2) <= Z * a.stderr
+
+
+def test_a_failure_drawing_a_trials_keys_reaches_the_caller_from_every_worker(small_chunks,
+                                                                              restore_threads):
+    """The first worker on a trial draws its keys; the others wait for them. When the draw
+    fails, every unit of the trial fails with that same error, so the caller sees it and not
+    a secondary one."""
+
+    class FailingKeys(sb.samplers.Sampler):
+        index_wise = True
+
+        def key_words(self, n, dim):
+            return 1
+
+        def draw_keys(self, n, dim, generators):
+            raise ValueError("no keys today")
+
+        def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
+            raise AssertionError("never reached")
+
+    torch.set_num_threads(3)
+    with pytest.raises(ValueError, match="no keys today"):
+        sb.run_trials(product_exp, FailingKeys(), dim=2, n=500, trials=2, seed=0)

@@ -328,7 +328,7 @@ class _SharedKeys:
         self.layout, self.n, self.dim, self.seed, self.device = layout, n, dim, seed, device
         self.chunks = chunks
         self.lock = threading.Lock()
-        self.held: dict[int, list] = {}  # block -> [ready event, keys, chunks left]
+        self.held: dict[int, list] = {}  # block -> [ready event, keys, error, chunks left]
 
     def take(self, block: int, trials: range, streams: list | None):
         """The block's keys; ``streams``: its trials' fresh chunk-0 generators, if the caller
@@ -339,17 +339,19 @@ class _SharedKeys:
             entry = self.held.get(block)
             first = entry is None
             if first:
-                entry = self.held[block] = [threading.Event(), None, self.chunks]
+                entry = self.held[block] = [threading.Event(), None, None, self.chunks]
         if first:
             try:
                 entry[1] = self.layout.keys_of(self.n, self.dim, self.seed, trials, self.device,
                                                streams)
+            except BaseException as exc:  # every unit of the block fails with it
+                entry[2] = exc
+                raise
             finally:
                 entry[0].set()
         entry[0].wait()
-        if entry[1] is None:
-            raise RuntimeError(f"the keys of trials {trials.start} ... {trials.stop - 1} "
-                               "could not be drawn (see the first error)")
+        if entry[2] is not None:
+            raise entry[2]
         return entry[1]
 
     def release(self, block: int) -> None:
@@ -357,8 +359,8 @@ class _SharedKeys:
             return
         with self.lock:
             entry = self.held[block]
-            entry[2] -= 1
-            if not entry[2]:
+            entry[3] -= 1
+            if not entry[3]:
                 del self.held[block]
 
 

@@ -388,7 +388,8 @@ class Sampler(ABC):
             points = self.sample_chunk(n, dim, chunk, keys, generators, dtype)
             lo, hi = max(start - chunk * size, 0), min(stop - chunk * size, points.shape[1])
             parts.append(points[:, lo:hi])
-        return torch.cat(parts, dim=1) if len(parts) > 1 else parts[0].contiguous()
+        points = torch.cat(parts, dim=1) if len(parts) > 1 else parts[0].contiguous()
+        return points.to(device)  # the layouts that build their sets on the CPU
 
     def _finish(self, points: torch.Tensor, shape: tuple[int, ...], dtype: torch.dtype) -> torch.Tensor:
         """Check a layout's output (shape, inside the closed cube) and move it into the open

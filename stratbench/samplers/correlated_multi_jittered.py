@@ -12,7 +12,7 @@ from .base import Sampler
 from .cells import point_index, uniform_range
 from .multi_jittered import kensler_grid, pair_strata
 from .pairs import dimension_blocks
-from .permutations import MASK32, kensler_permute
+from .permutations import MASK32, HashedPermutationCounts, kensler_permute
 
 
 def correlated_rate(smoothness: str, dim: int) -> float | None:
@@ -77,7 +77,7 @@ def cmj_points(n: int, index: torch.Tensor, pattern: torch.Tensor, jitter: torch
     return jitter
 
 
-class CorrelatedMultiJittered(Sampler):
+class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
     """Correlated multi-jittered (Kensler 2013): one shared row and column permutation; any n.
 
     Every trial and every dimension pair has its own 32-bit pattern word (the set's key words,
@@ -111,6 +111,10 @@ class CorrelatedMultiJittered(Sampler):
 
     def __init__(self, aspect: float = 1.0):
         self.aspect = real(aspect, "aspect", "correlated_multi_jittered", low=1e-6, high=1e6)
+
+    def permuted_length(self, n):
+        """n, or the cells of Kensler's grid where it has more."""
+        return max(n, math.prod(kensler_grid(n, self.aspect)))
 
     def strata(self, n, dim):
         m, q = kensler_grid(n, self.aspect)

@@ -258,6 +258,13 @@ def xor_reduce(words: torch.Tensor, dim: int = -1) -> torch.Tensor:
 TABLE_DEPTH = 24
 
 
+def table_bytes(words: int) -> int:
+    """Peak bytes of building a flip table of ``words`` words (:func:`owen_table`): the
+    table itself where the compiled loop builds it in place of its leaves, three times that
+    on the torch path (leaves, flips and the levels stacked)."""
+    return 8 * words * (1 if kernels.enabled(torch.empty(0)) else 3)
+
+
 def owen_table(leaves: torch.Tensor, overwrite: bool = False) -> torch.Tensor:
     """The flip words of Owen's nested scramble for every prefix of ``T`` digits.
 

@@ -134,8 +134,16 @@ def latin_range(jitter: torch.Tensor, start: int, n: int, keys: torch.Tensor) ->
     (pattern, rotation), as :class:`~stratbench.samplers.latin_hypercube.LatinHypercube`
     computes it with torch."""
     sets, count, dim = jitter.shape
+    _refuse_past_32_bits(n)
     _compiled()["latin"](jitter.view(sets, count * dim).numpy(), start, n, _uint64(keys))
     return jitter
+
+
+def _refuse_past_32_bits(*lengths: int) -> None:
+    """The loops hold indices in uint32 lanes: a range past Kensler's 2^32 is refused (the
+    layouts' admissible counts keep it from reaching here)."""
+    if max(lengths) > 2**32:
+        raise ValueError(f"a permuted range of {max(lengths)} exceeds Kensler's 2^32")
 
 
 def _latin(jitter, start, n, keys):  # pragma: no cover - compiled
@@ -162,6 +170,7 @@ def mj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
     place of their float64 jitter ``(sets, count, dim)`` (any strides), as
     :class:`~stratbench.samplers.multi_jittered.MultiJittered` computes them with torch: a
     grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64 ``(sets, words)``."""
+    _refuse_past_32_bits(n, columns * rows)
     _compiled()["mj"](jitter.numpy(), start, n, columns, rows, _uint64(keys))
     return jitter
 
@@ -248,6 +257,7 @@ def cmj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
     :class:`~stratbench.samplers.correlated_multi_jittered.CorrelatedMultiJittered` computes
     them with torch: a grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64
     ``(sets, words)``."""
+    _refuse_past_32_bits(n, columns * rows)
     _compiled()["cmj"](jitter.numpy(), start, n, columns, rows, _uint64(keys))
     return jitter
 

@@ -8,16 +8,18 @@ from ..core.params import flag
 from . import kernels, rates
 from .base import Sampler, Stratification
 from .cells import point_index, uniform_range
-from .permutations import rotated_permute
+from .permutations import HashedPermutationCounts, rotated_permute
 
 
-class LatinHypercube(Sampler):
+class LatinHypercube(HashedPermutationCounts, Sampler):
     """Latin hypercube (N-rooks): each axis cut into n rows holding one point each; any n.
 
     Parameters
     ----------
     centered : bool
         Put each point at its row's centre instead of jittering it inside the row.
+
+    Any n up to 2^32, the range of Kensler's 32-bit permutation.
 
     Index-wise: coordinate j of point i is ``(pi_j(i) + u) / n``, ``pi_j`` Kensler's hashed
     permutation of range(n) selected by the set's key word 2j and rotated by key word 2j + 1

@@ -10,7 +10,7 @@ from . import kernels, rates
 from .base import Sampler, Stratification
 from .cells import point_index, uniform_range
 from .pairs import dimension_blocks
-from .permutations import indexed_pattern, kensler_permute, rotated_permute
+from .permutations import HashedPermutationCounts, indexed_pattern, kensler_permute, rotated_permute
 
 
 #: the most elongated exact grid (rows / columns) a multi-jittered set uses; an n whose most
@@ -55,7 +55,7 @@ def pair_strata(dims: tuple[int, ...], n: int, columns: int, rows: int) -> list[
     ]
 
 
-class MultiJittered(Sampler):
+class MultiJittered(HashedPermutationCounts, Sampler):
     """Multi-jittered (CSW 1994): an m x q grid of jittered cells with Latin rows; any n.
 
     The grid is the most nearly square factorisation m * q = n where that is at most
@@ -89,6 +89,10 @@ class MultiJittered(Sampler):
         the random pairing of pairs plain Monte Carlo's -1 for non-additive f in dim > 2."""
         return rates.latin(smoothness, dim, additive,
                            lambda s, d: rates.blocks(s, d, False, 2))
+
+    def permuted_length(self, n):
+        """n, or the cells of Kensler's grid where it has more."""
+        return math.prod(grid_shape(n))
 
     def strata(self, n, dim):
         m, q = grid_shape(n)

@@ -105,7 +105,35 @@ def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor,
         if length == w + 1:  # a power of two: every hash lands in range, no walking
             break
         todo = from_int32(i) >= length
-    return from_int32(i).add_(offset & MASK32).remainder_(length)
+    return (from_int32(i) + (offset & MASK32)).remainder_(length)
+
+
+#: the longest range Kensler's 32-bit permutation covers
+MAX_LENGTH = 2**32
+
+
+class HashedPermutationCounts:
+    """The admissible counts of layouts built on Kensler's permutation: any n whose permuted
+    ranges (``permuted_length(n)``: n, or a grid's cells) stay within :data:`MAX_LENGTH`.
+    Put it before ``Sampler`` in the bases."""
+
+    def permuted_length(self, n: int) -> int:
+        return n
+
+    def admits(self, n, dim):
+        return 1 <= n and self.permuted_length(n) <= MAX_LENGTH
+
+    def nearest(self, n, dim):
+        if self.admits(n, dim):
+            return [n]
+        low, high = 1, max(1, min(n, MAX_LENGTH))  # the largest admissible n below, by bisection
+        while low < high:
+            middle = (low + high + 1) // 2
+            low, high = (middle, high) if self.admits(middle, dim) else (low, middle - 1)
+        return [low]
+
+    def admissible_rule(self, dim):
+        return "any n >= 1 whose permuted range fits Kensler's 32-bit permutation (n <= 2^32)"
 
 
 def rotated_permute(i: torch.Tensor, length: int, words: torch.Tensor) -> torch.Tensor:

@@ -80,7 +80,9 @@ class PMJ02(PowerOfTwoCounts, RandomizedSets, Sampler):
         depth = min(m, digital.TABLE_DEPTH)
         columns = dim + (dim + 1) // 2 - 1  # the pairs' coordinates, then shuffles of pairs >= 1
         leaves = digital.random_words(generators, (1 << depth) + 1, columns)
-        return PMJ02Randomization(digital.owen_table(leaves[:, 1:], overwrite=True), leaves[:, 0])
+        # the keys copied out, so that the leaves go once the torch path has built its table
+        return PMJ02Randomization(digital.owen_table(leaves[:, 1:], overwrite=True),
+                                  leaves[:, 0].clone())
 
     def points(self, randomization: PMJ02Randomization, n: int, dim: int, start: int = 0,
                stop: int | None = None) -> torch.Tensor:
@@ -138,6 +140,8 @@ class PMJ02(PowerOfTwoCounts, RandomizedSets, Sampler):
         return digital.logical_shift_right(scrambled, digital.WORD - m)
 
     def key_bytes(self, n, dim):
-        """The flip tables (2^min(m, 24) + 1 words per column)."""
+        """The flip tables, 2^min(m, 24) + 1 words per column, while they are built (see
+        :func:`~stratbench.samplers.digital.table_bytes`), and the hash keys."""
         columns = dim + (dim + 1) // 2 - 1
-        return 8 * columns * ((1 << min(n.bit_length() - 1, digital.TABLE_DEPTH)) + 1)
+        leaves = columns * ((1 << min(n.bit_length() - 1, digital.TABLE_DEPTH)) + 1)
+        return digital.table_bytes(leaves) + 8 * columns

@@ -267,6 +267,8 @@ class Sobol(PowerOfTwoCounts, RandomizedSets, Sampler):
 
     def key_bytes(self, n, dim):
         """The randomization's words, and Owen's flip table of 2^min(m, 24) words per
-        dimension."""
-        table = 1 << min(n.bit_length() - 1, digital.TABLE_DEPTH) if self.scramble == "owen" else 0
-        return 8 * dim * (_WORDS[self.scramble] + table)
+        dimension while it is built (:func:`~stratbench.samplers.digital.table_bytes`)."""
+        if self.scramble != "owen":
+            return 8 * dim * _WORDS[self.scramble]
+        table = 1 << min(n.bit_length() - 1, digital.TABLE_DEPTH)
+        return 8 * dim * _WORDS[self.scramble] + digital.table_bytes(dim * table)
