@@ -148,8 +148,10 @@ LAYOUTS = [
 def test_layouts_give_the_same_points_on_both_paths(name, params, sizes, torch_path):
     layout = sb.samplers.get(name, **params)
     for n, dim in sizes:
-        ours = layout.sample_range(n, dim, 0, n, seed=3, trials=4)
-        assert torch.equal(ours, torch_path(lambda: layout.sample_range(n, dim, 0, n, seed=3, trials=4)))
+        for dtype in (torch.float64, torch.float32):  # float32 sets computed in float32
+            ours = layout.sample_range(n, dim, 0, n, seed=3, trials=4, dtype=dtype)
+            assert torch.equal(ours, torch_path(lambda: layout.sample_range(
+                n, dim, 0, n, seed=3, trials=4, dtype=dtype)))
 
 
 INDEX_WISE = [("sobol", {"scramble": s}) for s in ("none", "shift", "lms", "owen", "fast_owen")] + \

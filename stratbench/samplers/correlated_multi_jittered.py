@@ -127,7 +127,7 @@ class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         jitter = uniform_range(generators, stop - start, dim, dtype)
-        if dtype == torch.float64 and kernels.enabled(jitter, keys):
+        if kernels.enabled(jitter, keys):
             return kernels.cmj_range(jitter, start, n, *kensler_grid(n, self.aspect), keys)
         index = point_index(start, stop, jitter.device)
         cells = math.prod(kensler_grid(n, self.aspect))

@@ -129,7 +129,7 @@ def _argsort(keys, out):  # pragma: no cover - compiled
 
 def latin_range(jitter: torch.Tensor, start: int, n: int, keys: torch.Tensor) -> torch.Tensor:
     """Points ``[start, start + count)`` of index-wise Latin sets in one loop, in place of
-    their contiguous float64 jitter ``(sets, count, dim)``: coordinate d of point i is
+    their contiguous float64 or float32 jitter ``(sets, count, dim)``: coordinate d of point i is
     ``(jitter + rotated_permute(i, n, keys[:, d])) / n``, ``keys`` int64 ``(sets, dim, 2)``
     (pattern, rotation), as :class:`~stratbench.samplers.latin_hypercube.LatinHypercube`
     computes it with torch."""
@@ -153,15 +153,25 @@ def _latin(jitter, start, n, keys):  # pragma: no cover - compiled
     length = np.uint64(n)
     work = _scratch(count, dim + 1)
     todo, pattern = work[dim], np.empty(1, np.uint32)
+    rows, scale = _in_points_dtype(jitter, dim, count), _in_points_dtype(jitter, 1, 1)
+    scale[0, 0] = n
     for s in range(sets):
         for d in range(dim):
             _fill_range(work[d], start)
             pattern[0] = keys[s, d, 0] & _M32
             _permute_array(work[d], pattern, length, (keys[s, d, 1] & _M32) % length, todo)
+            rows[d] = work[d]
         for i in range(count):  # coordinate d of point i at i * dim + d
             for d in range(dim):
                 k = i * dim + d
-                jitter[s, k] = (jitter[s, k] + np.float64(work[d, i])) / n
+                jitter[s, k] = (jitter[s, k] + rows[d, i]) / scale[0, 0]
+
+
+def _in_points_dtype(points, rows, count):  # pragma: no cover - compiled
+    """A work array in the points' dtype: integers stored into it are converted as torch's
+    ``.to(dtype)`` converts them, and arithmetic on its entries stays in that dtype (the
+    float32 path computes in float32 as torch does)."""
+    return np.empty((rows, count), points.dtype)
 
 
 def mj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
@@ -184,6 +194,10 @@ def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
     cell, row, column, x_sub, y_sub, patterns, todo = (
         work[0], work[1], work[2], work[3], work[4], work[5], work[6])
     pattern = np.empty(1, np.uint32)
+    typed = _in_points_dtype(jitter, 4, count)  # column, row and the two sub-strata
+    sizes = _in_points_dtype(jitter, 1, 3)
+    sizes[0, 0], sizes[0, 1], sizes[0, 2] = m, q, n
+    mf, qf, nf = sizes[0, 0], sizes[0, 1], sizes[0, 2]
     for s in range(sets):
         word = 0
         for lo in range(0, dim, 2):
@@ -191,8 +205,9 @@ def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
             if lo + 1 == dim:  # a 1D Latin set
                 pattern[0] = keys[s, word] & _M32
                 _permute_array(cell, pattern, un, (keys[s, word + 1] & _M32) % un, todo)
+                typed[0] = cell
                 for i in range(count):
-                    jitter[s, i, lo] = (jitter[s, i, lo] + np.float64(cell[i])) / n
+                    jitter[s, i, lo] = (jitter[s, i, lo] + typed[0, i]) / nf
                 break
             if lo or cells != n:
                 pattern[0] = keys[s, word + 4] & _M32
@@ -209,9 +224,10 @@ def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
             for i in range(count):
                 patterns[i] = _mix32(py + row[i] * _GOLDEN32)
             _permute_array(y_sub, patterns, um, (keys[s, word + 3] & _M32) % um, todo)
+            typed[0], typed[1], typed[2], typed[3] = column, row, x_sub, y_sub
             for i in range(count):
-                jitter[s, i, lo] = (np.float64(column[i]) + (np.float64(x_sub[i]) + jitter[s, i, lo]) / q) / m
-                jitter[s, i, lo + 1] = (np.float64(row[i]) + (np.float64(y_sub[i]) + jitter[s, i, lo + 1]) / m) / q
+                jitter[s, i, lo] = (typed[0, i] + (typed[2, i] + jitter[s, i, lo]) / qf) / mf
+                jitter[s, i, lo + 1] = (typed[1, i] + (typed[3, i] + jitter[s, i, lo + 1]) / mf) / qf
             word += 6
 
 
@@ -267,12 +283,15 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
     cells = m * q
     length = np.uint64(n if cells == n else cells)  # what the pairs' cell order permutes
     um, uq, un = np.uint64(m), np.uint64(q), np.uint64(n)
-    scale, across, down = 1.0 / (m * q), 1.0 / m, 1.0 / q
     work = _scratch(count, 2)
     cell, todo = work[0], work[1]
     tables = _scratch(max(m, q), 3)
     sx, sy, table_todo = tables[0, :m], tables[1, :q], tables[2]
     pattern = np.empty(1, np.uint32)
+    typed = _in_points_dtype(jitter, 3, max(count, m, q))  # cells, then the tables
+    factors = _in_points_dtype(jitter, 1, 4)
+    factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3] = 1.0 / (m * q), 1.0 / m, 1.0 / q, n
+    scale, across, down, nf = factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3]
     for s in range(sets):
         for lo in range(0, dim, 2):
             p, shuffle = keys[s, lo] & _M32, keys[s, lo + 1] & _M32
@@ -280,8 +299,9 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
             if lo + 1 == dim:  # a 1D Latin set: (pi(i) + u) / n
                 pattern[0] = p
                 _permute_array(cell, pattern, un, p % un, todo)
+                typed[0, :count] = cell
                 for i in range(count):
-                    jitter[s, i, lo] = (jitter[s, i, lo] + np.float64(cell[i])) / n
+                    jitter[s, i, lo] = (jitter[s, i, lo] + typed[0, i]) / nf
                 break
             if lo or cells != n:
                 pattern[0] = shuffle
@@ -290,13 +310,15 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
                 pattern[0] = (p * multiplier) & _M32
                 _fill_range(table, 0)
                 _permute_array(table, pattern, size, np.uint64(pattern[0]) % size, table_todo)
+            typed[1, :m], typed[2, :q] = sx, sy
             for i in range(count):
                 # floor(cell / m) by one float division: exact for cells below 2^53, where
                 # cell / m lies 1/m or more below the next integer, beyond its rounding error
                 row = np.uint64(np.float64(cell[i]) / m)
                 column = np.uint64(cell[i]) - row * um
-                jitter[s, i, lo] = (jitter[s, i, lo] + np.float64(sy[row])) * scale + np.float64(column) * across
-                jitter[s, i, lo + 1] = (jitter[s, i, lo + 1] + np.float64(sx[column])) * scale + np.float64(row) * down
+                typed[0, 0], typed[0, 1] = column, row  # the indices in the points' dtype
+                jitter[s, i, lo] = (jitter[s, i, lo] + typed[2, row]) * scale + typed[0, 0] * across
+                jitter[s, i, lo + 1] = (jitter[s, i, lo + 1] + typed[1, column]) * scale + typed[0, 1] * down
 
 
 def _kensler(i, length, pattern, offset, out):  # pragma: no cover - compiled
@@ -578,8 +600,9 @@ def _dispatchers() -> dict | None:
     _lowest_set_bit, _gray_step, _fast_owen_word, _unit, _kensler_hash, _mask, _mix32 = (
         inline(_lowest_set_bit), inline(_gray_step), inline(_fast_owen_word), inline(_unit),
         inline(_kensler_hash), inline(_mask), inline(_mix32))
-    global _scratch, _fill_range, _permute_array
-    _scratch, _fill_range, _permute_array = inline(_scratch), inline(_fill_range), jit(_permute_array)
+    global _scratch, _fill_range, _permute_array, _in_points_dtype
+    _scratch, _fill_range, _permute_array, _in_points_dtype = (
+        inline(_scratch), inline(_fill_range), jit(_permute_array), inline(_in_points_dtype))
     return {"owen_table": jit(_owen_table), "owen_words": jit(_owen_words), "kensler": jit(_kensler),
             "cmj": jit(_cmj_range), "argsort": jit(_argsort), "latin": jit(_latin),
             "mj": jit(_mj_range), "gray": jit(_gray_points), "digit_table_sums": jit(_digit_table_sums)}

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import torch
-
 from ..core.params import flag
 from . import kernels, rates
 from .base import Sampler, Stratification
@@ -54,7 +52,7 @@ class LatinHypercube(HashedPermutationCounts, Sampler):
             rows = rotated_permute(point_index(start, stop, keys.device).view(1, -1, 1), n, words)
             return rows.to(dtype).add_(0.5).div_(n)
         jitter = uniform_range(generators, stop - start, dim, dtype)
-        if dtype == torch.float64 and kernels.enabled(jitter, keys):
+        if kernels.enabled(jitter, keys):
             return kernels.latin_range(jitter, start, n, words[:, 0])
         rows = rotated_permute(point_index(start, stop, keys.device).view(1, -1, 1), n, words)
         return jitter.add_(rows.to(dtype)).div_(n)

@@ -108,7 +108,7 @@ class MultiJittered(HashedPermutationCounts, Sampler):
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         jitter = uniform_range(generators, stop - start, dim, dtype)
         m, q = grid_shape(n)
-        if dtype == torch.float64 and kernels.enabled(jitter, keys):
+        if kernels.enabled(jitter, keys):
             return kernels.mj_range(jitter, start, n, m, q, keys)
         index = point_index(start, stop, jitter.device).view(1, -1)
         cells = m * q
