@@ -302,3 +302,53 @@ def test_streaming_subprocess_and_thread_scaling(quick):
     scaling = streaming.thread_scaling(cfg, seed=0)
     assert sorted(scaling["threads"]) == [1, cfg.scaling_threads]
     assert _finite_positive(scaling[["seconds", "speedup"]].to_numpy())
+
+
+# --- device -------------------------------------------------------------------------------
+
+def test_a_device_runs_the_engine_parts_only_and_is_checked_first(tmp_path, capsys):
+    """``--device cuda``: the parts that measure the CPU (host memory, subprocesses, peers)
+    are refused by name; an unusable device is refused by name (exit 2, nothing written)."""
+    import torch
+
+    out = tmp_path / "o"
+    assert main(["--device", "cuda", "--parts", "memory,throughput", "--out", str(out),
+                 "--quiet"]) == 2
+    assert "memory: these parts measure the CPU" in capsys.readouterr().err
+    assert main(["--device", "no_such_device", "--out", str(out), "--quiet"]) == 2
+    assert "--device" in capsys.readouterr().err
+    if not torch.cuda.is_available():
+        assert main(["--device", "cuda", "--parts", "throughput", "--out", str(out),
+                     "--quiet", "--quick"]) == 2
+        assert "not usable" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_the_device_path_of_the_bench_runs_on_the_cpu(tmp_path):
+    """``--device cpu`` through the device code (generators, draws and synchronization on the
+    named device): the tables are written and the manifest names the device."""
+    out = tmp_path / "cpu"
+    assert main(["--device", "cpu", "--quick", "--quiet", "--parts", "throughput,precision",
+                 "--out", str(out), "--config", str(ROOT / "configs" / "bench.yaml")]) == 0
+    manifest = json.loads((out / FILES["manifest"]).read_text())
+    assert manifest["device"] == "cpu" and manifest["device_name"]
+    table = pd.read_csv(out / FILES["throughput"])
+    assert {"torch:rand", "engine:independent"} <= set(table["case"])
+    assert "- device: cpu" in (out / "report.md").read_text()
+
+
+def test_a_device_writes_beside_the_cpu_bench_by_default(monkeypatch, tmp_path):
+    """Without ``--out``, ``--device cuda`` writes ``results/bench-cuda/`` (the CPU's tables
+    stay where they are)."""
+    import stratbench.bench as bench
+
+    monkeypatch.chdir(tmp_path)
+    seen = {}
+    monkeypatch.setattr(bench, "_device", lambda text, parts, requested: (
+        __import__("torch").device("cuda"), parts))
+    monkeypatch.setattr(bench, "PARTS", {name: (lambda *a, **k: seen.setdefault("out", a[2]))
+                                         for name in bench.PARTS})
+    monkeypatch.setattr(bench, "write_report", lambda out: out / "report.md")
+    monkeypatch.setattr(bench, "_device_name", lambda device: "a test device")
+    assert main(["--device", "cuda", "--parts", "throughput", "--quiet", "--quick"]) == 0
+    assert seen["out"] == Path("results") / "bench-cuda"

@@ -22,7 +22,12 @@ Parts (each writes its tables into the output folder, atomically):
   ``scipy.stats.qmc.PoissonDisk`` and the dart-throwing acceptance cost (``families.csv``).
 
 ``report.md`` (targets with measured figures and pass/miss) and ``manifest.json`` (versions,
-threads, machine, date, config) are rebuilt from the tables after every run.
+threads, machine, device, date, config) are rebuilt from the tables after every run.
+
+``--device DEV`` (e.g. ``cuda``) runs the engine and the ``torch.rand`` references of the
+parts in :data:`DEVICE_PARTS` on that device (the numpy and scipy peers stay on the CPU) and
+writes to ``results/bench-<device type>/`` unless ``--out`` says otherwise; the other parts
+measure the CPU (host memory, subprocesses, peers) and are refused with a device.
 
 Entry points: :func:`add_arguments` and :func:`run` for the ``stratbench bench`` subcommand,
 :func:`main` for ``python -m stratbench.bench``.
@@ -46,15 +51,17 @@ from .report import FILES, write_report
 
 HELP = "measure engine speed against the RNG bound, peer libraries and error"
 DEFAULT_OUT = Path("results") / "bench"
+#: the parts that time the engine on ``--device``
+DEVICE_PARTS = ("throughput", "precision", "point_cost")
 
 
-def _throughput(cfg, seed, out, threads, say) -> None:
+def _throughput(cfg, seed, out, threads, say, device) -> None:
     from . import throughput
 
-    write_table(out / FILES["throughput"], throughput.run(cfg.throughput, seed))
+    write_table(out / FILES["throughput"], throughput.run(cfg.throughput, seed, device))
 
 
-def _growth(cfg, seed, out, threads, say) -> None:
+def _growth(cfg, seed, out, threads, say, device) -> None:
     from . import growth
 
     points, fits = growth.run(cfg.growth, seed)
@@ -62,22 +69,22 @@ def _growth(cfg, seed, out, threads, say) -> None:
     write_table(out / FILES["growth"], fits)
 
 
-def _precision(cfg, seed, out, threads, say) -> None:
+def _precision(cfg, seed, out, threads, say, device) -> None:
     from . import precision
 
-    speed, accuracy = precision.run(cfg.precision, seed)
+    speed, accuracy = precision.run(cfg.precision, seed, device)
     write_table(out / FILES["precision"], speed)
     write_table(out / FILES["precision_accuracy"], accuracy)
 
 
-def _memory(cfg, seed, out, threads, say) -> None:
+def _memory(cfg, seed, out, threads, say, device) -> None:
     from . import memory
 
     result = memory.run(cfg.memory, seed, threads) if cfg.memory.enabled else {"skipped": True}
     write_json(out / FILES["memory"], result)
 
 
-def _efficiency(cfg, seed, out, threads, say) -> None:
+def _efficiency(cfg, seed, out, threads, say, device) -> None:
     from . import efficiency
 
     table, fits, points, ratios = efficiency.run(cfg.efficiency, seed)
@@ -90,20 +97,20 @@ def _efficiency(cfg, seed, out, threads, say) -> None:
         say("matplotlib not installed: error_vs_time.png skipped")
 
 
-def _discrepancy(cfg, seed, out, threads, say) -> None:
+def _discrepancy(cfg, seed, out, threads, say, device) -> None:
     from . import discrepancy
 
     write_table(out / FILES["discrepancy"], discrepancy.run(cfg.discrepancy, seed))
 
 
-def _families(cfg, seed, out, threads, say) -> None:
+def _families(cfg, seed, out, threads, say, device) -> None:
     from . import families
 
     write_table(out / FILES["families"], families.run(cfg.families, seed))
 
 
 #: part name -> runner(config, seed, out folder, threads, say); the order of
-def _streaming(cfg, seed, out, threads, say) -> None:
+def _streaming(cfg, seed, out, threads, say, device) -> None:
     from . import streaming
 
     if cfg.streaming.enabled:
@@ -111,10 +118,10 @@ def _streaming(cfg, seed, out, threads, say) -> None:
         write_table(out / FILES["thread_scaling"], streaming.thread_scaling(cfg.streaming, seed))
 
 
-def _point_cost(cfg, seed, out, threads, say) -> None:
+def _point_cost(cfg, seed, out, threads, say, device) -> None:
     from . import point_cost
 
-    table = point_cost.run(cfg.point_cost, seed)
+    table = point_cost.run(cfg.point_cost, seed, device)
     write_table(out / FILES["point_cost"], table)
     if cfg.point_cost.plot and not point_cost.plot(table, out / FILES["point_cost_plot"]):
         say("matplotlib not installed: point_cost.png skipped")
@@ -131,8 +138,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", metavar="YAML",
                         help="bench settings (default: configs/bench.yaml if present, else "
                              "built-in defaults)")
-    parser.add_argument("--out", metavar="DIR", default=str(DEFAULT_OUT),
-                        help=f"output folder (default: {DEFAULT_OUT})")
+    parser.add_argument("--out", metavar="DIR",
+                        help=f"output folder (default: {DEFAULT_OUT}, or {DEFAULT_OUT}-<type> "
+                             "with --device)")
+    parser.add_argument("--device", default="cpu",
+                        help="torch device of the engine runs of " + ", ".join(DEVICE_PARTS) +
+                             " (default: cpu; e.g. cuda)")
     parser.add_argument("--parts", default="all",
                         help="comma-separated subset of " + ",".join(_config.PARTS) +
                              " (default: all); tables of parts not run are kept")
@@ -156,6 +167,44 @@ def _parts(text: str) -> list[str]:
     return parts
 
 
+def _device(text: str, parts: list[str], requested: str):
+    """The torch device of ``--device``, checked: it names a device this machine can use, and
+    with a device other than the CPU only :data:`DEVICE_PARTS` run (``--parts all`` means
+    those)."""
+    import torch
+
+    try:
+        device = torch.device(text)
+    except (RuntimeError, ValueError) as exc:
+        raise ConfigError([("--device", f"{text!r} is not a torch device ({exc})")]) from None
+    if device.type == "cpu":
+        return device, parts
+    if requested.strip() == "all":
+        parts = [p for p in parts if p in DEVICE_PARTS]
+    host_only = [p for p in parts if p not in DEVICE_PARTS]
+    if host_only:
+        raise ConfigError([("--parts", f"{', '.join(host_only)}: these parts measure the CPU and "
+                                       f"run without --device; with --device {text} choose "
+                                       f"from {', '.join(DEVICE_PARTS)}")])
+    try:
+        torch.ones(1, device=device).add(1).cpu()
+    except (RuntimeError, AssertionError, NotImplementedError) as exc:
+        raise ConfigError([("--device", f"{text} is not usable on this machine ({exc})")]) from None
+    return device, parts
+
+
+def _device_name(device) -> str:
+    import platform
+
+    import torch
+
+    if device.type == "cuda":
+        return torch.cuda.get_device_name(device)
+    if device.type == "cpu":
+        return platform.processor() or platform.machine()
+    return str(device)
+
+
 def _load_average():
     try:
         return list(os.getloadavg())
@@ -175,13 +224,18 @@ def run(args: argparse.Namespace) -> int:
     cfg = _config.load(path)
     if getattr(args, "quick", False):
         cfg = _config.quick(cfg)
-    parts = _parts(getattr(args, "parts", "all"))
+    requested = getattr(args, "parts", "all")
+    parts = _parts(requested)
     if getattr(args, "no_memory", False):
         parts = [p for p in parts if p not in ("memory", "streaming")]
+    device, parts = _device(getattr(args, "device", "cpu") or "cpu", parts, requested)
     threads = args.threads if getattr(args, "threads", None) else cfg.threads
     if threads:
         torch.set_num_threads(threads)
-    out = Path(args.out)
+    if getattr(args, "out", None):
+        out = Path(args.out)
+    else:
+        out = DEFAULT_OUT if device.type == "cpu" else DEFAULT_OUT.with_name(f"bench-{device.type}")
     out.mkdir(parents=True, exist_ok=True)
     quiet = getattr(args, "quiet", False)
 
@@ -198,13 +252,14 @@ def run(args: argparse.Namespace) -> int:
             previous = {}
     header = _manifest(cfg.model_dump())
     header.update({"config_path": str(path) if path else None, "quick": bool(getattr(args, "quick", False)),
-                   "load_start": _load_average(), "parts": dict(previous)})
+                   "load_start": _load_average(), "parts": dict(previous),
+                   "device": str(device), "device_name": _device_name(device)})
     seed = cfg.seed
     start_all = time.perf_counter()
     for part in parts:
         say(f"{part} ...")
         start = time.perf_counter()
-        PARTS[part](cfg, seed, out, threads, say)
+        PARTS[part](cfg, seed, out, threads, say, device)
         seconds = time.perf_counter() - start
         header["parts"][part] = {"seconds": seconds,
                                  "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
@@ -242,4 +297,4 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-__all__ = ["HELP", "add_arguments", "run", "main", "build_parser"]
+__all__ = ["HELP", "DEVICE_PARTS", "add_arguments", "run", "main", "build_parser"]

@@ -34,6 +34,27 @@ def cos_product_exact(dim: int) -> float:
     return math.sin(1.0) ** dim
 
 
+def synchronize(device: torch.device) -> None:
+    """Wait for the work queued on ``device`` (nothing to wait for on the CPU), so that a
+    timed call includes it."""
+    backend = getattr(torch, device.type, None) if device.type != "cpu" else None
+    if backend is not None and hasattr(backend, "synchronize"):
+        backend.synchronize()
+
+
+def random_numbers(device: torch.device):
+    """A case factory: ``torch.rand(trials, n, dim)`` on ``device`` from one seeded generator,
+    the raw cost of the random numbers there (synchronized)."""
+    def make(dim: int, n: int, trials: int, seed: int, dtype=torch.float64):
+        def case():
+            g = torch.Generator(device=device).manual_seed(seed)
+            points = torch.rand(trials, n, dim, generator=g, dtype=dtype, device=device)
+            synchronize(device)
+            return points
+        return case
+    return make
+
+
 def time_call(fn: Callable[[], Any]) -> float:
     """Wall seconds of one call of ``fn``."""
     start = time.perf_counter()

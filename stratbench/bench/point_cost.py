@@ -17,32 +17,28 @@ import torch
 
 from .. import samplers
 from ..engine.trials import run_trials
-from ._common import cos_product, interleaved, median
+from ._common import cos_product, interleaved, median, random_numbers
 
 COLUMNS = ["case", "layout", "dim", "n", "trials", "repeats", "seconds", "ns_per_point",
            "rng_ns_per_point", "vs_rng"]
 RNG = "torch:rand"
 
 
-def run(cfg, seed: int = 0) -> pd.DataFrame:
+def run(cfg, seed: int = 0, device: torch.device = torch.device("cpu")) -> pd.DataFrame:
     """One row per layout of ``cfg.layouts`` and n of ``cfg.ns`` (rounded per layout), plus the
-    bound's rows."""
+    bound's rows, on ``device``."""
     dim = cfg.dim
     cases, meta = {}, {}
     for n in cfg.ns:
         trials = max(1, cfg.points_per_run // n)
 
-        def raw(n=n, trials=trials):
-            g = torch.Generator().manual_seed(seed)
-            return torch.rand(trials, n, dim, generator=g, dtype=torch.float64)
-
-        cases[(RNG, n)] = raw
+        cases[(RNG, n)] = random_numbers(device)(dim, n, trials, seed)
         meta[(RNG, n)] = (None, n, trials)
         for layout in cfg.layouts:
             used = samplers.get(layout).round_n(n, dim)
             t = max(1, cfg.points_per_run // used)
             cases[(layout, n)] = (lambda layout=layout, used=used, t=t: run_trials(
-                cos_product, layout, dim=dim, n=used, trials=t, seed=seed))
+                cos_product, layout, dim=dim, n=used, trials=t, seed=seed, device=device))
             meta[(layout, n)] = (layout, used, t)
     times = interleaved(cases, cfg.repeats, warmup=1)
     rng = {n: median(times[(RNG, n)]) / (meta[(RNG, n)][1] * meta[(RNG, n)][2]) * 1e9

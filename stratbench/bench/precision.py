@@ -23,7 +23,8 @@ import torch
 
 from .. import samplers
 from ..engine.trials import run_trials
-from ._common import cos_product, cos_product_exact, median, paired, spread
+from ._common import (cos_product, cos_product_exact, median, paired, random_numbers, spread,
+                      synchronize)
 
 SPEED_COLUMNS = ["case", "kind", "layout", "dim", "n", "trials", "repeats", "seconds_float64",
                  "seconds_float32", "spread_float64", "spread_float32", "speedup"]
@@ -33,38 +34,37 @@ ACCURACY_COLUMNS = ["layout", "dim", "n", "trial_seed", "exact", "estimate_float
                     "difference_bound", "z"]
 
 
-def _engine(layout, dim, n, trials, seed, dtype):
+def _engine(layout, dim, n, trials, seed, dtype, device):
     def case():
         return run_trials(cos_product, layout, dim=dim, n=n, trials=trials, seed=seed,
-                          dtype=dtype).estimates
+                          dtype=dtype, device=device).estimates
     return case
 
 
-def _raw(dim, n, trials, seed, dtype):
-    def case():
-        g = torch.Generator().manual_seed(seed)
-        return torch.rand(trials, n, dim, generator=g, dtype=dtype)
-    return case
+def _naive(device):
+    def make(dim, n, trials, seed, dtype):
+        def case():
+            g = torch.Generator(device=device).manual_seed(seed)
+            values = cos_product(torch.rand(trials, n, dim, generator=g, dtype=dtype,
+                                            device=device))
+            estimates = values.sum(-1, dtype=torch.float64) / n
+            synchronize(device)
+            return estimates
+        return case
+    return make
 
 
-def _naive(dim, n, trials, seed, dtype):
-    def case():
-        g = torch.Generator().manual_seed(seed)
-        values = cos_product(torch.rand(trials, n, dim, generator=g, dtype=dtype))
-        return values.sum(-1, dtype=torch.float64) / n
-    return case
-
-
-def speed(cfg, seed: int = 0) -> pd.DataFrame:
-    """float64 / float32 seconds per layout of ``cfg.layouts`` plus the two references."""
+def speed(cfg, seed: int = 0, device: torch.device = torch.device("cpu")) -> pd.DataFrame:
+    """float64 / float32 seconds per layout of ``cfg.layouts`` plus the two references, on
+    ``device``."""
     dim, trials = cfg.dim, cfg.trials
     cases, meta = {}, {}
     for layout in cfg.layouts:
         n = samplers.get(layout).round_n(cfg.n, dim)
         for dtype in (torch.float64, torch.float32):
-            cases[(f"engine:{layout}", dtype)] = _engine(layout, dim, n, trials, seed, dtype)
+            cases[(f"engine:{layout}", dtype)] = _engine(layout, dim, n, trials, seed, dtype, device)
         meta[f"engine:{layout}"] = ("engine", layout, n)
-    for name, make in (("torch:rand", _raw), ("torch:naive", _naive)):
+    for name, make in (("torch:rand", random_numbers(device)), ("torch:naive", _naive(device))):
         for dtype in (torch.float64, torch.float32):
             cases[(name, dtype)] = make(dim, cfg.n, trials, seed, dtype)
         meta[name] = ("reference", None, cfg.n)
@@ -84,8 +84,9 @@ def speed(cfg, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=SPEED_COLUMNS)
 
 
-def accuracy(cfg, seed: int = 0) -> pd.DataFrame:
-    """The float32 estimate against float64 (same seed) and the exact value, one row per trial."""
+def accuracy(cfg, seed: int = 0, device: torch.device = torch.device("cpu")) -> pd.DataFrame:
+    """The float32 estimate against float64 (same seed) and the exact value, one row per trial,
+    on ``device``."""
     from .streaming import plain_variance
 
     exact = cos_product_exact(cfg.dim)
@@ -97,7 +98,7 @@ def accuracy(cfg, seed: int = 0) -> pd.DataFrame:
             for dtype in (torch.float64, torch.float32):
                 results[dtype] = run_trials(
                     cos_product, layout, dim=cfg.dim, n=n, trials=1, seed=seed + t, dtype=dtype,
-                    memory_budget=cfg.accuracy_memory_budget)
+                    memory_budget=cfg.accuracy_memory_budget, device=device)
             e64 = float(results[torch.float64].estimates[0])
             e32 = float(results[torch.float32].estimates[0])
             rows.append({
@@ -114,6 +115,7 @@ def accuracy(cfg, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=ACCURACY_COLUMNS)
 
 
-def run(cfg, seed: int = 0) -> tuple[pd.DataFrame, pd.DataFrame]:
+def run(cfg, seed: int = 0,
+        device: torch.device = torch.device("cpu")) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Both parts: ``(speed table, accuracy table)``."""
-    return speed(cfg, seed), accuracy(cfg, seed)
+    return speed(cfg, seed, device), accuracy(cfg, seed, device)

@@ -418,7 +418,8 @@ def _header(manifest: dict | None) -> list[str]:
         return lines
     fields = [("date", "date"), ("torch", "torch"), ("numpy", "numpy"), ("scipy", "scipy"),
               ("python", "python"), ("torch threads", "torch_threads"), ("cpus", "cpu_count"),
-              ("cpu", "cpu"), ("machine", "machine"), ("git commit", "git_commit"),
+              ("cpu", "cpu"), ("machine", "machine"), ("device", "device"),
+              ("device name", "device_name"), ("git commit", "git_commit"),
               ("git dirty", "git_dirty"), ("load average at start", "load_start"),
               ("load average at end", "load_end"), ("bench wall time [s]", "wall_seconds")]
     for label, key in fields:

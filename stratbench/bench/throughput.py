@@ -8,7 +8,9 @@ every run of a case. The cases:
 * ``engine:<layout>``: :func:`stratbench.run_trials` (per-trial generators, cache-sized
   blocks on ``torch.get_num_threads()`` workers, float64 sums);
 * ``torch:rand``: ``torch.rand(trials, n, dim, dtype=float64)`` from one generator, the raw
-  cost of the random numbers (the bound for any estimator drawing them with torch);
+  cost of the random numbers (the bound for any estimator drawing them with torch); on the
+  bench's device, as the engine cases are (``stratbench bench --device``), while the numpy,
+  scipy and SobolEngine peers run on the CPU;
 * ``torch:naive``: ``f(torch.rand(...)).mean(-1)``, what a user writes by hand;
 * ``numpy:plain`` / ``numpy:jittered``: the same in numpy (``Generator.random``);
 * ``scipy:LatinHypercube`` / ``scipy:Sobol`` / ``scipy:Halton``: ``scipy.stats.qmc`` looped over
@@ -31,7 +33,7 @@ import torch
 
 from .. import samplers
 from ..engine.trials import run_trials
-from ._common import cos_product, median, paired, spread
+from ._common import cos_product, median, paired, random_numbers, spread, synchronize
 
 #: engine layout -> the peer a user would pick instead (seconds compared as engine / peer)
 PEERS = {
@@ -57,22 +59,24 @@ def numpy_f(x: np.ndarray) -> np.ndarray:
     return np.cos(x).prod(-1).mean(-1)
 
 
-def _engine_case(layout, dim: int, n: int, trials: int, seed: int):
+def _engine_case(layout, dim: int, n: int, trials: int, seed: int,
+                 device: torch.device = torch.device("cpu")):
     def case():
-        return run_trials(cos_product, layout, dim=dim, n=n, trials=trials, seed=seed).estimates
+        return run_trials(cos_product, layout, dim=dim, n=n, trials=trials, seed=seed,
+                          device=device).estimates
     return case
 
 
-def _torch_cases(dim: int, n: int, trials: int, seed: int) -> dict:
-    def raw():
-        g = torch.Generator().manual_seed(seed)
-        return torch.rand(trials, n, dim, generator=g, dtype=torch.float64)
-
+def _torch_cases(dim: int, n: int, trials: int, seed: int,
+                 device: torch.device = torch.device("cpu")) -> dict:
     def naive():
-        g = torch.Generator().manual_seed(seed)
-        return cos_product(torch.rand(trials, n, dim, generator=g, dtype=torch.float64)).mean(-1)
+        g = torch.Generator(device=device).manual_seed(seed)
+        points = torch.rand(trials, n, dim, generator=g, dtype=torch.float64, device=device)
+        estimates = cos_product(points).mean(-1)
+        synchronize(device)
+        return estimates
 
-    return {"torch:rand": raw, "torch:naive": naive}
+    return {"torch:rand": random_numbers(device)(dim, n, trials, seed), "torch:naive": naive}
 
 
 def _torch_sobol_case(dim: int, n: int, trials: int, seed: int):
@@ -130,8 +134,9 @@ def _scipy_cases(dim: int, n: int, n_sobol: int, trials: int, seed: int) -> dict
     }
 
 
-def run(cfg, seed: int = 0) -> pd.DataFrame:
-    """Measure every case of ``cfg`` (a :class:`~stratbench.bench.config.Throughput`).
+def run(cfg, seed: int = 0, device: torch.device = torch.device("cpu")) -> pd.DataFrame:
+    """Measure every case of ``cfg`` (a :class:`~stratbench.bench.config.Throughput`), the
+    engine and ``torch`` references on ``device``.
 
     Returns
     -------
@@ -144,14 +149,14 @@ def run(cfg, seed: int = 0) -> pd.DataFrame:
     n_sobol = samplers.get("sobol").round_n(n, dim)
     cases, meta = {}, {}
     for layout in cfg.layouts:
-        cases[f"engine:{layout}"] = _engine_case(layout, dim, used[layout], trials, seed)
+        cases[f"engine:{layout}"] = _engine_case(layout, dim, used[layout], trials, seed, device)
         meta[f"engine:{layout}"] = ("engine", layout, used[layout])
     peers = dict(PEERS)
     for label, entry in cfg.variants.items():
         params = {k: v for k, v in entry.items() if k != "name"}
         sampler = samplers.get(entry["name"], **params)
         n_used = sampler.round_n(n, dim)
-        cases[f"engine:{label}"] = _engine_case(sampler, dim, n_used, trials, seed)
+        cases[f"engine:{label}"] = _engine_case(sampler, dim, n_used, trials, seed, device)
         meta[f"engine:{label}"] = ("engine", label, n_used)
         if entry["name"] in PEER_OF_LAYOUT:
             peers[label] = PEER_OF_LAYOUT[entry["name"]]
@@ -161,9 +166,9 @@ def run(cfg, seed: int = 0) -> pd.DataFrame:
     tiny_n = samplers.get("sobol").round_n(cfg.tiny_n, dim)
     tiny = {}
     for layout in ("independent", "sobol"):
-        tiny[f"tiny:{layout}"] = _engine_case(layout, dim, tiny_n, cfg.tiny_trials, seed)
+        tiny[f"tiny:{layout}"] = _engine_case(layout, dim, tiny_n, cfg.tiny_trials, seed, device)
         meta[f"tiny:{layout}"] = ("tiny", layout, tiny_n)
-    for name, case in _torch_cases(dim, n, trials, seed).items():
+    for name, case in _torch_cases(dim, n, trials, seed, device).items():
         cases[name], meta[name] = case, ("reference", None, n)
     for name, case in _numpy_cases(dim, n, n_jittered, trials, seed).items():
         cases[name] = case
