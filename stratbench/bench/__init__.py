@@ -186,9 +186,9 @@ def _device(text: str, parts: list[str], requested: str):
         raise ConfigError([("--parts", f"{', '.join(host_only)}: these parts measure the CPU and "
                                        f"run without --device; with --device {text} choose "
                                        f"from {', '.join(DEVICE_PARTS)}")])
-    try:
+    try:  # a tensor made there and copied back (a build without CUDA raises AssertionError)
         torch.ones(1, device=device).add(1).cpu()
-    except (RuntimeError, AssertionError, NotImplementedError) as exc:
+    except Exception as exc:
         raise ConfigError([("--device", f"{text} is not usable on this machine ({exc})")]) from None
     return device, parts
 

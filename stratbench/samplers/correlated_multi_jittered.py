@@ -12,7 +12,8 @@ from .base import Sampler
 from .cells import point_index, uniform_range
 from .multi_jittered import kensler_grid, pair_strata
 from .pairs import dimension_blocks
-from .permutations import MASK32, HashedPermutationCounts, kensler_permute
+from .permutations import HashedPermutationCounts, kensler_permute
+from .words32 import CMJ_MULTIPLIERS, MASK32
 
 
 def correlated_rate(smoothness: str, dim: int) -> float | None:
@@ -58,8 +59,9 @@ def cmj_points(n: int, index: torch.Tensor, pattern: torch.Tensor, jitter: torch
     m, q = kensler_grid(n, aspect)
     p = pattern.view(-1, 1)
     device = jitter.device
-    sx = kensler_permute(torch.arange(m, device=device).view(1, -1), m, (p * 0xA511E9B3) & MASK32)
-    sy = kensler_permute(torch.arange(q, device=device).view(1, -1), q, (p * 0x63D83595) & MASK32)
+    to_x, to_y = CMJ_MULTIPLIERS
+    sx = kensler_permute(torch.arange(m, device=device).view(1, -1), m, (p * to_x) & MASK32)
+    sy = kensler_permute(torch.arange(q, device=device).view(1, -1), q, (p * to_y) & MASK32)
     # rows and columns before broadcasting (one shared index costs m, not sets * m), tables
     # and offsets in the points' dtype (adding int64 to a float view converts on every add);
     # each offset is a product then a sum, two roundings on every device (an add with a
@@ -114,7 +116,7 @@ class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
 
     def permuted_length(self, n):
         """n, or the cells of Kensler's grid where it has more."""
-        return max(n, math.prod(kensler_grid(n, self.aspect)))
+        return math.prod(kensler_grid(n, self.aspect))
 
     def strata(self, n, dim):
         m, q = kensler_grid(n, self.aspect)
@@ -128,7 +130,7 @@ class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         jitter = uniform_range(generators, stop - start, dim, dtype)
         if kernels.enabled(jitter, keys):
-            return kernels.cmj_range(jitter, start, n, *kensler_grid(n, self.aspect), keys)
+            return kernels.grid_range("cmj", jitter, start, n, *kensler_grid(n, self.aspect), keys)
         index = point_index(start, stop, jitter.device)
         cells = math.prod(kensler_grid(n, self.aspect))
         full = cells == n

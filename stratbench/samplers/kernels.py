@@ -6,9 +6,9 @@ tables, Kensler's permutation, the sorts of short rows of random keys and whole 
 Latin, multi-jittered and correlated multi-jittered layouts each run as one compiled loop per
 call instead of a dozen or more passes of torch operations over the points. Each loop
 computes, bit for bit, what the torch operations it replaces compute (tested on both paths):
-the points and estimates of a seed do not depend on whether numba is installed. The torch operations stay the reference and the path on every
-other device, and are used everywhere when the environment variable ``STRATBENCH_KERNELS``
-is ``torch``.
+the points and estimates of a seed do not depend on whether numba is installed. The torch
+operations stay the reference and the path on every other device, and are used everywhere
+when the environment variable ``STRATBENCH_KERNELS`` is ``torch``.
 
 The loops release the GIL (the engine's worker threads run them side by side). Each is
 compiled on its first call for each combination of argument types and array layouts (a
@@ -23,6 +23,8 @@ from functools import lru_cache
 
 import numpy as np
 import torch
+
+from .words32 import CMJ_MULTIPLIERS, FMIX32_MULTIPLIERS, GOLDEN32
 
 #: the environment variable that selects the torch operations everywhere (``torch``)
 ENVIRONMENT = "STRATBENCH_KERNELS"
@@ -40,10 +42,9 @@ _K0, _K1, _K2, _K3, _K4, _K5 = (np.uint32(c) for c in (
 _U13, _U16 = np.uint64(13), np.uint64(16)
 _V1, _V2, _V4, _V5, _V8, _V11, _V16, _V23, _V27 = (
     np.uint32(k) for k in (1, 2, 4, 5, 8, 11, 16, 23, 27))
-#: the multipliers of Kensler's cmj that select a pattern's column and row permutations
-_CMJ_X, _CMJ_Y = np.uint64(0xA511E9B3), np.uint64(0x63D83595)
-#: murmur3's fmix32 multipliers and the golden-ratio step (permutations.mix32, indexed_pattern)
-_F0, _F1, _GOLDEN32 = np.uint64(0x85EBCA6B), np.uint64(0xC2B2AE35), np.uint64(0x9E3779B9)
+_CMJ_X, _CMJ_Y = (np.uint64(c) for c in CMJ_MULTIPLIERS)
+_F0, _F1 = (np.uint64(c) for c in FMIX32_MULTIPLIERS)
+_GOLDEN32 = np.uint64(GOLDEN32)
 _WORD = np.uint64(64)
 _ONE = np.uint64(1)
 _ZERO = np.uint64(0)
@@ -174,14 +175,17 @@ def _in_points_dtype(points, rows, count):  # pragma: no cover - compiled
     return np.empty((rows, count), points.dtype)
 
 
-def mj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
-             keys: torch.Tensor) -> torch.Tensor:
-    """Points ``[start, start + count)`` of index-wise multi-jittered sets in one loop, in
-    place of their float64 jitter ``(sets, count, dim)`` (any strides), as
-    :class:`~stratbench.samplers.multi_jittered.MultiJittered` computes them with torch: a
-    grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64 ``(sets, words)``."""
+def grid_range(loop: str, jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
+               keys: torch.Tensor) -> torch.Tensor:
+    """Points ``[start, start + count)`` of multi-jittered (``loop`` ``"mj"``) or correlated
+    multi-jittered (``"cmj"``) sets in one loop, in place of their float64 or float32 jitter
+    ``(sets, count, dim)`` (any strides), as
+    :class:`~stratbench.samplers.multi_jittered.MultiJittered` and
+    :class:`~stratbench.samplers.correlated_multi_jittered.CorrelatedMultiJittered` compute
+    them with torch: a grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64
+    ``(sets, words)``."""
     _refuse_past_32_bits(n, columns * rows)
-    _compiled()["mj"](jitter.numpy(), start, n, columns, rows, _uint64(keys))
+    _compiled()[loop](jitter.numpy(), start, n, columns, rows, _uint64(keys))
     return jitter
 
 
@@ -264,18 +268,6 @@ def kensler_permute(i: torch.Tensor, length: int, pattern: torch.Tensor,
     _compiled()["kensler"](_uint64(i), np.uint64(length), _uint64(pattern), _uint64(offset),
                            _uint64(out))
     return out.view(shape)
-
-
-def cmj_range(jitter: torch.Tensor, start: int, n: int, columns: int, rows: int,
-              keys: torch.Tensor) -> torch.Tensor:
-    """Points ``[start, start + count)`` of correlated multi-jittered sets in one loop, in
-    place of their float64 jitter ``(sets, count, dim)`` (any strides), as
-    :class:`~stratbench.samplers.correlated_multi_jittered.CorrelatedMultiJittered` computes
-    them with torch: a grid of ``columns`` x ``rows`` cells per pair of axes, ``keys`` int64
-    ``(sets, words)``."""
-    _refuse_past_32_bits(n, columns * rows)
-    _compiled()["cmj"](jitter.numpy(), start, n, columns, rows, _uint64(keys))
-    return jitter
 
 
 def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled

@@ -48,11 +48,11 @@ class LatinHypercube(HashedPermutationCounts, Sampler):
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         words = keys.view(len(keys), 1, dim, 2)
-        if self.centered:
-            rows = rotated_permute(point_index(start, stop, keys.device).view(1, -1, 1), n, words)
-            return rows.to(dtype).add_(0.5).div_(n)
-        jitter = uniform_range(generators, stop - start, dim, dtype)
-        if kernels.enabled(jitter, keys):
-            return kernels.latin_range(jitter, start, n, words[:, 0])
+        if not self.centered:
+            jitter = uniform_range(generators, stop - start, dim, dtype)
+            if kernels.enabled(jitter, keys):
+                return kernels.latin_range(jitter, start, n, words[:, 0])
         rows = rotated_permute(point_index(start, stop, keys.device).view(1, -1, 1), n, words)
+        if self.centered:
+            return rows.to(dtype).add_(0.5).div_(n)
         return jitter.add_(rows.to(dtype)).div_(n)

@@ -109,7 +109,7 @@ class MultiJittered(HashedPermutationCounts, Sampler):
         jitter = uniform_range(generators, stop - start, dim, dtype)
         m, q = grid_shape(n)
         if kernels.enabled(jitter, keys):
-            return kernels.mj_range(jitter, start, n, m, q, keys)
+            return kernels.grid_range("mj", jitter, start, n, m, q, keys)
         index = point_index(start, stop, jitter.device).view(1, -1)
         cells = m * q
         for block, dims in enumerate(dimension_blocks(dim)):

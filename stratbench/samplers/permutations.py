@@ -6,7 +6,8 @@ import torch
 
 from ..core.errors import StratbenchValueError
 from . import kernels
-from .words32 import MASK32, from_int32, int32_word, shift_right, to_int32
+from .words32 import (FMIX32_MULTIPLIERS, GOLDEN32, MASK32, from_int32, int32_word, shift_right,
+                      to_int32)
 
 
 #: rows at most this long are permuted by sorting float64 random keys in one batched call
@@ -143,17 +144,12 @@ def rotated_permute(i: torch.Tensor, length: int, words: torch.Tensor) -> torch.
     return kensler_permute(i, length, words[..., 0], rotation=words[..., 1])
 
 
-#: murmur3's 32-bit finaliser (Appleby), and the golden-ratio step that spreads its inputs
-_MIX = (0x85EBCA6B, 0xC2B2AE35)
-GOLDEN32 = 0x9E3779B9
-
-
 def mix32(words: torch.Tensor) -> torch.Tensor:
     """MurmurHash3's finaliser ``fmix32`` of int64 32-bit ``words``: a bijection of 32-bit
     words in which every input bit flips each output bit with probability close to 1/2."""
     x = to_int32(words)
-    x.bitwise_xor_(shift_right(x, 16)).mul_(int32_word(_MIX[0]))
-    x.bitwise_xor_(shift_right(x, 13)).mul_(int32_word(_MIX[1]))
+    x.bitwise_xor_(shift_right(x, 16)).mul_(int32_word(FMIX32_MULTIPLIERS[0]))
+    x.bitwise_xor_(shift_right(x, 13)).mul_(int32_word(FMIX32_MULTIPLIERS[1]))
     return from_int32(x.bitwise_xor_(shift_right(x, 16)))
 
 

@@ -10,6 +10,12 @@ from __future__ import annotations
 import torch
 
 MASK32 = 0xFFFFFFFF
+#: murmur3's 32-bit finaliser fmix32 (Appleby), and the golden-ratio step that spreads its
+#: inputs (:func:`~stratbench.samplers.permutations.indexed_pattern`)
+FMIX32_MULTIPLIERS = (0x85EBCA6B, 0xC2B2AE35)
+GOLDEN32 = 0x9E3779B9
+#: Kensler's (2013) cmj multipliers that select a pattern's column and row permutations
+CMJ_MULTIPLIERS = (0xA511E9B3, 0x63D83595)
 
 
 def int32_word(word: int) -> int:
