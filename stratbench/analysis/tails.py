@@ -20,7 +20,7 @@ from scipy import stats
 from ..core.errors import StratbenchValueError
 from ..engine.kernels import settle_vector_math
 from ..engine.trials import resolve_cell
-from ..core.streams import derive_seed
+from ..core.streams import derive_seed, seeded_generator
 
 #: two-sided false-alarm rate of the finite / infinite variance call
 TAIL_FALSE_ALARM = 1e-4
@@ -89,7 +89,7 @@ def integrand_tail(integrand, *, dim: int, warp=None, seed: int = 0, points: int
     """
     f, _, density = resolve_cell(integrand, "independent", warp, dim)
     settle_vector_math()  # f runs over 2^20 points on all threads: first calls from one
-    generator = torch.Generator().manual_seed(derive_seed(seed, "tail"))
+    generator = seeded_generator(derive_seed(seed, "tail"))
     u = torch.rand(points, dim, generator=generator, dtype=torch.float64)
     u = u.clamp_(min=torch.finfo(torch.float64).tiny)
     x = density.forward(u)

@@ -22,7 +22,7 @@ from ..core.errors import AllocationError, MemoryBudgetError, NonFiniteValueErro
 from .kernels import settle_vector_math
 from ..integrands import Integrand
 from ..samplers import Sampler
-from ..core.streams import chunk_generator
+from ..core.streams import chunk_generators
 from ..warps import Warp
 
 
@@ -286,7 +286,7 @@ def run_trials(
         first = block * plan.block
         sets = min(plan.block, trials - first)
         indices = range(first_trial + first, first_trial + first + sets)
-        generators = [chunk_generator(seed, t, chunk, draw_device) for t in indices]
+        generators = chunk_generators(seed, indices, chunk, draw_device)
         keys = shared_keys.take(block, indices, generators if chunk == 0 else None)
         u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype).to(device)
         x = density.forward(u)

@@ -14,7 +14,7 @@ import torch
 
 from .. import samplers as _samplers
 from ..core.errors import StratbenchError
-from ..core.streams import derive_seed
+from ..core.streams import derive_seed, seeded_generator
 
 #: pixel-coverage picture: n = M^2 dots into M x M pixels, averaged over this many point sets
 PIXELS_M, PIXELS_TRIALS = 16, 200
@@ -68,7 +68,7 @@ def pixel_panel(label: str, sampler, *, seed: int, m: int = PIXELS_M,
     try:
         n = sampler.round_n(target, PICTURE_DIM)
         sampler.check(n, PICTURE_DIM)
-        generator = torch.Generator().manual_seed(derive_seed(seed, "pixels", label))
+        generator = seeded_generator(derive_seed(seed, "pixels", label))
         points = sampler.sample(n, PICTURE_DIM, trials=trials, generator=generator,
                                 dtype=torch.float64)
     except StratbenchError as exc:

@@ -328,11 +328,11 @@ class Sampler(ABC):
         without key words make no generators. ``streams``, when the caller has them, are the
         trials' fresh chunk-0 generators, which a layout whose keys come from the trial
         streams (:class:`RandomizedSets`) draws from instead of seeding them again."""
-        from ..core.streams import key_generator
+        from ..core.streams import key_generators
 
         if not self.key_words(n, dim):
             return torch.zeros(len(trials), 0, dtype=torch.int64, device=device)
-        return self.draw_keys(n, dim, [key_generator(seed, t, device) for t in trials])
+        return self.draw_keys(n, dim, key_generators(seed, trials, device))
 
     def sample_chunk(self, n: int, dim: int, chunk: int, keys: torch.Tensor,
                      generators: list[torch.Generator], dtype: torch.dtype = torch.float64) -> torch.Tensor:
@@ -373,7 +373,7 @@ class Sampler(ABC):
         ...                        s.sample_range(64, 2, 40, 64, seed=3)], dim=1), whole)
         True
         """
-        from ..core.streams import chunk_generator
+        from ..core.streams import chunk_generators
 
         self.check(n, dim)
         if not (isinstance(start, int) and isinstance(stop, int) and 0 <= start < stop <= n):
@@ -384,7 +384,7 @@ class Sampler(ABC):
         keys = self.keys_of(n, dim, seed, numbers, device)
         parts = []
         for chunk in range(start // size, (stop - 1) // size + 1):
-            generators = [chunk_generator(seed, t, chunk, device) for t in numbers]
+            generators = chunk_generators(seed, numbers, chunk, device)
             points = self.sample_chunk(n, dim, chunk, keys, generators, dtype)
             lo, hi = max(start - chunk * size, 0), min(stop - chunk * size, points.shape[1])
             parts.append(points[:, lo:hi])
@@ -458,10 +458,10 @@ class RandomizedSets:
     index_wise = True
 
     def keys_of(self, n, dim, seed, trials, device="cpu", streams=None):
-        from ..core.streams import chunk_generator
+        from ..core.streams import chunk_generators
 
         if streams is None or any(g.device.type != "cpu" for g in streams):
-            streams = [chunk_generator(seed, t, 0) for t in trials]
+            streams = chunk_generators(seed, trials, 0)
         return self.randomize(n, dim, streams)
 
     def draw_keys(self, n, dim, generators):

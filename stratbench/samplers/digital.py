@@ -82,15 +82,14 @@ def mix64_int(value: int) -> int:
 
 
 def random_words(generators: list[torch.Generator], *shape: int) -> torch.Tensor:
-    """Random words, one ``random_`` call per generator: int64 ``(len(generators), *shape)``.
-
-    torch's int64 ``random_`` fills 63 bits; shifted up by one they are digits 0 ... 62 of
-    the word (digit 63, below float64's 53, is 0).
+    """Uniform 64-bit words, one ``random_`` call per generator: int64
+    ``(len(generators), *shape)``, every digit 0 ... 63 uniform and independent (the full
+    int64 range: a seed or key read from any bits of a word is uniform).
     """
     out = torch.empty(len(generators), *shape, dtype=torch.int64)
     for row, generator in zip(out, generators):
-        row.random_(generator=generator)
-    return out.mul_(2)
+        row.random_(-(2**63), None, generator=generator)
+    return out
 
 
 def to_unit(words: torch.Tensor, digits: int = DIGITS) -> torch.Tensor:

@@ -1,0 +1,61 @@
+"""Regression tests for wrong numbers found from outside: each fails on the code that had the
+defect (named in its docstring) and passes on the fix."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+import stratbench as sb
+from stratbench.core.stats import Z
+from stratbench.core.streams import chunk_generators, seeded_generators, trial_seed
+
+
+def test_fast_owen_scrambles_the_top_digit():
+    """Burley's hash took its seed from words whose bit 0 was always 0, so ``x += seed`` never
+    flipped the reversed word's bit 0, the top digit: point 0 lay in [0, 1/2)^d, point 1 in
+    [1/2, 1)^d, and E[x y] over sets of n = 2 in 2D was 0.3126 (exact 0.25)."""
+    sets = 20_000
+    points = sb.samplers.get("sobol", scramble="fast_owen").sample(
+        2, 2, trials=sets, generator=torch.Generator().manual_seed(1))
+    product = points[..., 0] * points[..., 1]
+    # the product of two points per set, each uniform on [0,1]^2: the set mean has
+    # variance at most Var(xy) = 7/144 per point pair, so a standard error from the sample
+    assert abs(float(product.mean()) - 0.25) <= Z * float(product.mean(1).std()) / sets**0.5
+    first_low = (points[:, 0] < 0.5).all(-1).float().mean()
+    # P(point 0 in [0, 1/2)^2) = 1/4 for an unbiased scramble (it was 1)
+    assert abs(float(first_low) - 0.25) <= Z * (0.25 * 0.75 / sets) ** 0.5
+
+
+def test_every_digit_of_the_random_words_is_uniform():
+    """Every bit of the scrambles' random words is a fair coin (bit 0 was always 0)."""
+    from stratbench.samplers.digital import random_words
+
+    words = random_words([torch.Generator().manual_seed(3)], 50_000)[0]
+    bits = torch.stack([(words >> k) & 1 for k in range(64)]).double().mean(1)
+    assert float((bits - 0.5).abs().max()) <= Z * (0.25 / words.numel()) ** 0.5
+
+
+def test_streams_use_every_bit_of_their_seed():
+    """``manual_seed`` keeps 32 bits of a CPU generator's seed: seeds equal in their low 32
+    bits gave the same stream, and 300 000 trials held 14 pairs of identical estimates."""
+    low = 12345
+    a, b = seeded_generators([low, low + (1 << 32)])
+    assert not torch.equal(torch.rand(8, generator=a), torch.rand(8, generator=b))
+    assert a.initial_seed() == low and b.initial_seed() == low + (1 << 32)
+    # two trial seeds whose low 32 bits agree: their trials' streams differ
+    seeds = {}
+    for t in range(200_000):
+        seeds.setdefault(trial_seed(0, t) & 0xFFFFFFFF, []).append(t)
+    pair = next(ts for ts in seeds.values() if len(ts) > 1)
+    first, second = chunk_generators(0, pair[:2], 0)
+    assert not torch.equal(torch.rand(8, generator=first), torch.rand(8, generator=second))
+
+
+def test_many_trials_never_share_an_estimate():
+    """One run of 300 000 trials of 4 points: a repeated estimate needs two trials to draw the
+    same eight uniforms, probability about 300000^2 / 2^(8*52) with independent streams; with
+    32-bit seeds it was 14 pairs."""
+    res = sb.run_trials(lambda x: x.sum(-1), "independent", dim=2, n=4, trials=300_000, seed=0)
+    assert len(torch.unique(res.estimates)) == 300_000
