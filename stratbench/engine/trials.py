@@ -259,6 +259,7 @@ def run_trials(
     seed, dtype = count(seed, "seed", minimum=0), as_dtype(dtype)
     first_trial = count(first_trial, "first_trial", minimum=0)
     layout.check(n, dim)
+    layout.check_dtype(n, dim, dtype)
     budget = parse_budget(memory_budget)
     return_large_blocks_to_the_os()
     # Before any block runs: oneMKL picks a vector-math kernel on a function's first call,

@@ -278,7 +278,8 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
                expected_slope=sampler.theory(f.smoothness, cell.dim, additive),
                log_power=sampler.log_power(f.smoothness, cell.dim, additive))
     row.update(cell_discrepancies(sampler, cell.n, cell.dim, experiment.trials,
-                                  cell.seed(experiment.seed), experiment.quality))
+                                  cell.seed(experiment.seed), experiment.quality,
+                                  experiment.dtype))
     return row
 
 

@@ -5,8 +5,10 @@ renders the stored numbers).
 A config's ``quality: [l2_star, centered]`` adds, per cell and kind, the columns
 ``discrepancy_<kind>`` (the mean over the cell's trials of the squared discrepancy: scipy's
 value squared for ``l2_star``, scipy's value itself for the others, which are squared
-already) and ``discrepancy_<kind>_stderr``. The point sets are those the cell's estimates
-used: trial t's stream of ``(cell seed, t)``.
+already) and ``discrepancy_<kind>_stderr``. The point sets are exactly those the cell's
+estimates used: :meth:`~stratbench.samplers.Sampler.sample_range` forms them from the
+engine's own streams (each trial's keys and chunks of ``(cell seed, t)``), in the cell's
+dtype.
 """
 
 from __future__ import annotations
@@ -36,14 +38,17 @@ def columns(kinds) -> list[str]:
     return [name for kind in kinds for name in (column(kind), f"{column(kind)}_stderr")]
 
 
-def cell_discrepancies(sampler, n: int, dim: int, trials: int, seed: int, kinds) -> dict:
-    """Mean squared discrepancy of each kind over the cell's trial sets, with its stderr."""
+def cell_discrepancies(sampler, n: int, dim: int, trials: int, seed: int, kinds,
+                       dtype: torch.dtype | str = torch.float64) -> dict:
+    """Mean squared discrepancy of each kind over the cell's trial sets (those its estimates
+    used, in ``dtype``), with its stderr."""
     if not kinds:
         return {}
     values = {kind: [] for kind in kinds}
     for first in range(0, trials, QUALITY_BLOCK):
-        generators = [trial_generator(seed, t) for t in range(first, min(trials, first + QUALITY_BLOCK))]
-        points = sampler.sample_streams(n, dim, generators)
+        points = sampler.sample_range(n, dim, 0, n, seed=seed, first_trial=first,
+                                      trials=min(QUALITY_BLOCK, trials - first), dtype=dtype)
+        points = points.to(torch.float64)  # the float32 values themselves, exactly
         for kind in kinds:
             values[kind].append(_quality.squared(_quality.discrepancy(points, kind), kind))
     row = {}

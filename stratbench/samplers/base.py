@@ -69,7 +69,6 @@ from __future__ import annotations
 
 import math
 from abc import ABC
-from dataclasses import dataclass
 from typing import ClassVar
 
 import torch
@@ -80,19 +79,7 @@ from ..core.numerics import open_unit_interval
 from ..core.params import count
 from ..core.params import dtype as as_dtype
 from . import rates
-
-
-@dataclass(frozen=True)
-class Stratification:
-    """A partition a layout promises to fill evenly.
-
-    The cells are the product grid with ``counts[i]`` equal intervals along dimension
-    ``dims[i]``; every cell holds exactly ``per_cell`` of the n points.
-    """
-
-    dims: tuple[int, ...]
-    counts: tuple[int, ...]
-    per_cell: int
+from .strata import FLOAT32_CELLS, Stratification, finest_count, round_into_strata
 
 
 #: coordinates in one chunk of an index-wise layout (2 MiB of float64: cache-sized)
@@ -131,6 +118,9 @@ class Sampler(ABC):
     #: whose per-call cost is tables built in Python amortize it over more sets. Blocks group
     #: trials only, so estimates do not depend on it.
     block_scale: ClassVar[int] = 1
+    #: share of the conformance battery's sets this layout draws (1: all of them): a layout
+    #: whose sets are slow to build draws fewer, for a weaker test at the same false-alarm rate
+    battery_scale: ClassVar[float] = 1.0
 
     def expected_slope(self, smoothness: str, dim: int, additive: bool = False) -> float | None:
         """The theory's slope of log variance against log N for this layout.
@@ -147,9 +137,10 @@ class Sampler(ABC):
         Returns
         -------
         float or None
-            The slope, or None where no rate is known (the default for a new layout).
+            The slope, or None where no rate is known. The default is plain Monte Carlo's
+            (-1 but for singular f): a layout that states nothing is measured against N^-1.
         """
-        return None
+        return rates.plain(smoothness, dim)
 
     def log_power(self, smoothness: str, dim: int, additive: bool = False) -> float:
         """Power b of the (log N)^b factor in the variance bound (0: none); ``additive`` as
@@ -220,6 +211,35 @@ class Sampler(ABC):
         """The partitions this layout fills evenly for ``(n, dim)`` (empty: none promised)."""
         return []
 
+    def holds(self, n: int, dim: int, dtype: torch.dtype) -> bool:
+        """Whether every declared partition of ``(n, dim)`` can hold in ``dtype``: float64
+        always, float32 while no axis has more than 2^24 cells (each cell must hold a
+        float32 value; :mod:`~stratbench.samplers.strata`)."""
+        return dtype == torch.float64 or finest_count(self.strata(n, dim)) <= FLOAT32_CELLS
+
+    def check_dtype(self, n: int, dim: int, dtype: torch.dtype) -> None:
+        """Raise if the declared strata of ``(n, dim)`` cannot hold in ``dtype``, naming the
+        largest admissible n that they can (``(n, dim)`` must have passed :meth:`check`)."""
+        dtype = as_dtype(dtype)
+        if self.holds(n, dim, dtype):
+            return
+        low, high = 1, n  # the largest m whose rounded count holds: counts grow with n
+        while low < high:
+            middle = (low + high + 1) // 2
+            if self.holds(self.round_n(middle, dim), dim, dtype):
+                low = middle
+            else:
+                high = middle - 1
+        largest = self.round_n(low, dim)
+        if not self.holds(largest, dim, dtype) or largest > n:
+            largest = None
+        cells = finest_count(self.strata(n, dim))
+        hint = f"n <= {largest} holds them, " if largest else ""
+        raise StratbenchValueError(
+            f"{self.name} at n = {n} in dim {dim} declares {cells} cells on one axis, more "
+            f"than float32 can hold (2^24: every cell must contain a float32 value); "
+            f"{hint}or use dtype float64")
+
     def sample(
         self,
         n: int,
@@ -262,6 +282,7 @@ class Sampler(ABC):
         n, dim, trials = count(n, "n"), count(dim, "dim"), count(trials, "trials")
         self.check(n, dim)
         dtype = as_dtype(dtype)
+        self.check_dtype(n, dim, dtype)
         if generator is None:
             generator = torch.Generator()
             generator.seed()
@@ -283,12 +304,23 @@ class Sampler(ABC):
         round them.
         """
         generators = list(generators)
+        strata, drawn = self._drawing(n, dim, dtype)
         if self.index_wise:
             keys = self.draw_keys(n, dim, generators)
-            points = self._sample_range(n, dim, 0, n, keys, generators, dtype)
+            points = self._sample_range(n, dim, 0, n, keys, generators, drawn)
         else:
             points = self._sample_streams(n, dim, generators)
-        return self._finish(points, (len(generators), n, dim), dtype)
+        return self._finish(points, (len(generators), n, dim), dtype, strata)
+
+    def _drawing(self, n: int, dim: int, dtype: torch.dtype) -> tuple[list, torch.dtype]:
+        """The strata to round float32 points into, and the dtype to form them in: a layout
+        that declares strata forms float32 sets in float64 and rounds them into their cells
+        once (:func:`~stratbench.samplers.strata.round_into_strata`); one that declares
+        none draws in float32 itself."""
+        if dtype == torch.float64:
+            return [], dtype
+        strata = self.strata(n, dim)
+        return strata, (torch.float64 if strata else dtype)
 
     def chunk_points(self, n: int, dim: int) -> int:
         """Points in each chunk of a set (the last may be shorter), a function of ``(n, dim)``
@@ -349,11 +381,12 @@ class Sampler(ABC):
             raise StratbenchValueError(
                 f"{self.name}: chunk {chunk} is outside the {self.chunk_count(n, dim)} chunks "
                 f"of n={n} in dim {dim}")
+        strata, drawn = self._drawing(n, dim, dtype)
         if self.index_wise:
-            points = self._sample_range(n, dim, start, stop, keys, list(generators), dtype)
+            points = self._sample_range(n, dim, start, stop, keys, list(generators), drawn)
         else:
             points = self._sample_streams(n, dim, list(generators))
-        return self._finish(points, (len(generators), stop - start, dim), dtype)
+        return self._finish(points, (len(generators), stop - start, dim), dtype, strata)
 
     def sample_range(self, n: int, dim: int, start: int, stop: int, *, seed: int, trials: int = 1,
                      dtype: torch.dtype = torch.float64,
@@ -376,6 +409,8 @@ class Sampler(ABC):
         from ..core.streams import chunk_generators
 
         self.check(n, dim)
+        dtype = as_dtype(dtype)
+        self.check_dtype(n, dim, dtype)
         if not (isinstance(start, int) and isinstance(stop, int) and 0 <= start < stop <= n):
             raise StratbenchValueError(
                 f"{self.name}: need 0 <= start < stop <= n={n}, got start={start!r}, stop={stop!r}")
@@ -391,20 +426,23 @@ class Sampler(ABC):
         points = torch.cat(parts, dim=1) if len(parts) > 1 else parts[0].contiguous()
         return points.to(device)  # the layouts that build their sets on the CPU
 
-    def _finish(self, points: torch.Tensor, shape: tuple[int, ...], dtype: torch.dtype) -> torch.Tensor:
+    def _finish(self, points: torch.Tensor, shape: tuple[int, ...], dtype: torch.dtype,
+                strata: list[Stratification] = ()) -> torch.Tensor:
         """Check a layout's output (shape, inside the closed cube) and move it into the open
-        cube in ``dtype``."""
+        cube in ``dtype``, each coordinate rounded into its cells of ``strata``."""
         if tuple(points.shape) != shape:
             raise LayoutOutputError(
                 f"{self.name} returned shape {tuple(points.shape)}, expected {shape}")
-        points = points.to(dtype=dtype)
         if points.numel() == 0:
-            return points
+            return points.to(dtype=dtype)
         low, high = torch.aminmax(points)
-        low, high = float(low), float(high)
-        if not (low >= 0 and high <= 1):  # NaN fails both
+        if not (float(low) >= 0 and float(high) <= 1):  # NaN fails both
             self._raise_outside(points)
-        if low == 0 or high == 1:
+        if points.dtype != dtype:  # rounding can reach 0 or 1: look again
+            points = (round_into_strata(points, strata, dtype) if strata
+                      else points.to(dtype=dtype))
+            low, high = torch.aminmax(points)
+        if float(low) == 0 or float(high) == 1:
             open_unit_interval(points, inplace=True)
         return points
 

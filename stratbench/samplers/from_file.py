@@ -65,7 +65,9 @@ class FromFile(Sampler):
         self.files, (self.n, self.dim) = len(files), sets[0].shape
         self.max_dim = self.dim
         self.exemptions = {"declared_stratification": "the files promise no partition; what a "
-                                                      "set fills evenly is its writer's to say"}
+                                                      "set fills evenly is its writer's to say",
+                           "theory": "the files' sets converge as their writer made them: no "
+                                     "rate is assumed"}
         if self.randomize == "none":
             self.exemptions |= {
                 "marginal_uniformity": "the sets are what the files hold (e.g. an unscrambled "
@@ -73,6 +75,10 @@ class FromFile(Sampler):
                 "determinism": "without randomize, a generator that is not a trial stream "
                                "picks a file at random, so two trials may get the same set",
             }
+
+    def expected_slope(self, smoothness, dim, additive=False):
+        """None: what the files' sets converge at is their writer's to say."""
+        return None
 
     @staticmethod
     def _files(path: Path) -> list[Path]:

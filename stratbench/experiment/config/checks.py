@@ -234,6 +234,8 @@ def _check_counts(parts: Parts, layouts: dict, dims: set[int], out: _Collector) 
             for npath, _, n in items:
                 try:
                     sampler.check(n, dim)
+                    if parts.dtype == "float32":
+                        sampler.check_dtype(n, dim, "float32")
                 except (TypeError, ValueError) as exc:
                     out.add(npath, f"{exc}; {where}")
 
