@@ -100,7 +100,8 @@ def test_every_variant_passes_the_conformance_suite(name, params):
 
     report = check_sampler(sb.samplers.get(name, **params))
     if params["scramble"] == "none":
-        assert set(report.exempt) == {"determinism", "marginal_uniformity"}
+        assert set(report.exempt) == {"determinism", "marginal_uniformity", "unbiased_boxes",
+                                      "trial_independence"}
     else:
         assert not report.exempt
 

@@ -151,8 +151,9 @@ def test_passes_check_sampler_with_its_declared_exemptions(one_file, folder):
     for layout in layouts(one_file, folder):
         report = check_sampler(layout)
         assert set(report.passed) | set(report.exempt) == set(CHECKS)
-        expected = {"declared_stratification"} | (
-            set() if layout.randomize != "none" else {"marginal_uniformity", "determinism"})
+        expected = {"declared_stratification", "theory"} | (
+            set() if layout.randomize != "none" else {"marginal_uniformity", "determinism",
+                                                       "unbiased_boxes", "trial_independence"})
         assert set(report.exempt) == expected
 
 

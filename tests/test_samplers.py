@@ -104,16 +104,25 @@ class _FalseClaim(_Uniform):
         return [Stratification(tuple(range(dim)), (2,) * dim, n // 2**dim)] if n >= 2**dim else []
 
 
-class _Claimless(_Uniform):
-    name = "toy_claimless"
+class _Minimal(Sampler):
+    """A layout that writes only ``_sample``: no strata, no theory, no registration."""
 
-    def strata(self, n, dim):
-        return []
+    def _sample(self, n, dim, trials, generator):
+        return torch.rand(trials, n, dim, generator=generator, dtype=torch.float64)
 
 
 def test_check_sampler_passes_a_correct_user_layout():
     report = check_sampler(_Uniform())
+    assert report.passed == list(CHECKS) and not report.exempt and not report.notes
+
+
+def test_a_minimal_layout_passes_with_notes_on_what_it_leaves_to_the_defaults():
+    report = check_sampler(_Minimal())
     assert report.passed == list(CHECKS) and not report.exempt
+    assert report.layout == "_Minimal"
+    assert any("declares no stratification" in note for note in report.notes)
+    assert any("N^-1" in note for note in report.notes)
+    assert _Minimal().expected_slope("smooth", 3) == -1.0
 
 
 @pytest.mark.parametrize("layout, check, message", [
@@ -121,7 +130,6 @@ def test_check_sampler_passes_a_correct_user_layout():
     (_IgnoresGenerator(), "own_generator", "global generator"),
     (_FixedGenerator(), "determinism", "drew the same set|generator is ignored"),
     (_FalseClaim(), "declared_stratification", "violated"),
-    (_Claimless(), "declared_stratification", "declares no stratification"),
 ])
 def test_check_sampler_catches(layout, check, message):
     """Each defect is caught by its own check, and by the whole suite."""

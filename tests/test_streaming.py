@@ -164,14 +164,28 @@ def test_a_trials_chunks_do_not_depend_on_the_other_trials(small_chunks):
     assert torch.equal(few, many[:2])
 
 
-@pytest.mark.parametrize("name", ["independent", "jittered", "latin_hypercube"])
-def test_float32_draws_its_own_uniforms_inside_the_open_cube(name):
-    layout = sb.samplers.get(name)
-    n = _n(name, 2, 4096)
-    p32 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float32)
-    p64 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float64)
+def test_float32_draws_its_own_uniforms_where_no_strata_are_declared():
+    layout = sb.samplers.get("independent")
+    p32 = layout.sample_range(4096, 2, 0, 4096, seed=1, dtype=torch.float32)
+    p64 = layout.sample_range(4096, 2, 0, 4096, seed=1, dtype=torch.float64)
     assert p32.dtype == torch.float32 and bool(((p32 > 0) & (p32 < 1)).all())
     assert not torch.equal(p32, p64.to(torch.float32))  # a stream of its own, not a rounding
+
+
+@pytest.mark.parametrize("name", ["jittered", "latin_hypercube", "sobol", "pmj02"])
+def test_float32_sets_are_the_float64_sets_rounded_into_their_strata(name):
+    """Within one float32 step of the float64 set, and in the same cell of every declared
+    partition (rounding to nearest alone broke them)."""
+    layout = sb.samplers.get(name)
+    n = _n(name, 2, 2**16)
+    p32 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float32)
+    p64 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float64)
+    step = torch.finfo(torch.float32).eps  # float32 steps are at most 2^-23 below 1
+    assert float((p32.double() - p64).abs().max()) <= step
+    for strat in layout.strata(n, 2):
+        for axis, cells in zip(strat.dims, strat.counts):
+            assert torch.equal((p32[..., axis].double() * cells).floor(),
+                               (p64[..., axis] * cells).floor())
 
 
 @pytest.mark.parametrize("name", RANDOMIZED)

@@ -27,12 +27,14 @@ def label(sampler) -> str:
 
 
 class ConformanceError(AssertionError):
-    """A layout broke a property of the conformance suite; ``layout`` and ``check`` name it."""
+    """A layout broke a property of the conformance suite; ``layout`` (its name) and
+    ``check`` name it, and the message names its class too."""
 
     def __init__(self, layout, check: str, detail: str):
-        name = layout if isinstance(layout, str) else label(layout)
-        super().__init__(f"layout {name} fails {check}: {detail}")
-        self.layout, self.check = name, check
+        shown = layout if isinstance(layout, str) else label(layout)
+        super().__init__(f"layout {shown} fails {check}: {detail}")
+        self.layout = layout if isinstance(layout, str) else getattr(layout, "name", shown)
+        self.check = check
 
 
 def generator(seed: int) -> torch.Generator:

@@ -433,6 +433,15 @@ class Sampler(ABC):
         if tuple(points.shape) != shape:
             raise LayoutOutputError(
                 f"{self.name} returned shape {tuple(points.shape)}, expected {shape}")
+        # index-wise layouts draw in the dtype asked for, float64 where float32 strata are
+        # rounded from it (_drawing); the others build float64 sets
+        allowed = (torch.float64, dtype) if self.index_wise and not strata else (torch.float64,)
+        if points.dtype not in allowed:
+            entry = "_sample_range" if self.index_wise else "_sample"
+            raise LayoutOutputError(
+                f"{self.name} ({type(self).__name__}) returned {points.dtype} points from "
+                f"{entry}; the contract is {' or '.join(str(d) for d in allowed)} (the base "
+                f"class rounds them into their strata in the dtype asked for)")
         if points.numel() == 0:
             return points.to(dtype=dtype)
         low, high = torch.aminmax(points)
