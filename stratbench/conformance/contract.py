@@ -132,7 +132,7 @@ def cell_counts(points: torch.Tensor, dims: tuple[int, ...], counts: tuple[int, 
     return torch.stack([torch.bincount(row, minlength=math.prod(counts)) for row in index])
 
 
-def _strata_broken(sampler: Sampler, points: torch.Tensor, n: int, dim: int, dtype) -> str | None:
+def strata_broken(sampler: Sampler, points: torch.Tensor, n: int, dim: int, dtype) -> str | None:
     """The first declared partition ``points`` break, described, or None."""
     for strat in sampler.strata(n, dim):
         counts = cell_counts(points.to(torch.float64), strat.dims, strat.counts)
@@ -168,7 +168,7 @@ def check_declared_stratification(sampler: Sampler) -> None:
         trials = 6 if n <= 4096 else 2
         points = sample(sampler, "declared_stratification", n, dim, trials=trials,
                         generator=generator(8), dtype=dtype)
-        broken = _strata_broken(sampler, points, n, dim, dtype)
+        broken = strata_broken(sampler, points, n, dim, dtype)
         if broken:
             raise ConformanceError(sampler, "declared_stratification", broken)
 

@@ -21,7 +21,7 @@ from ..core.errors import MemoryBudgetError
 from ..samplers import Sampler
 from ..samplers import base as sampler_base
 from .common import (ALPHA, ConformanceError, case, dims, empirical_bernstein, engine_sets)
-from .contract import cell_counts
+from .contract import cell_counts, strata_broken
 
 #: (dim, target n, intervals per axis): sets smaller than 2^d and than a layout's grid, and
 #: grids that align (2, 4) and do not align (3, 5) with dyadic and jittered strata
@@ -31,7 +31,7 @@ BOX_CASES = ((1, 2, 2), (1, 7, 3), (1, 64, 5), (2, 2, 2), (2, 5, 3), (2, 16, 4),
 BOX_SETS = 2000
 #: (dim, target n) of the independence check, and its sets (pairs of consecutive trials)
 INDEPENDENCE_CASES = ((1, 8), (2, 16), (3, 8))
-INDEPENDENCE_SETS = 4000
+INDEPENDENCE_SETS = 20000
 SEED = 20261219
 
 
@@ -77,12 +77,24 @@ def check_unbiased_boxes(sampler: Sampler) -> None:
                 f" at false-alarm rate {delta:.1e})")
 
 
+def _features(points: torch.Tensor) -> torch.Tensor:
+    """float64 ``(sets, 2^d + d)`` in [-1, 1], mean 0 for an unbiased layout: each set's share
+    of points in each box of the 2^d grid less its volume, and twice each coordinate's mean
+    less 1/2."""
+    dim = points.shape[-1]
+    boxes = _box_fractions(points, 2) - 2.0**-dim
+    means = 2 * points.to(torch.float64).mean(1) - 1
+    return torch.cat([boxes, means], dim=1)
+
+
 def check_trial_independence(sampler: Sampler) -> None:
     """No two trials draw the same set, and the sets of consecutive trials are uncorrelated:
-    over disjoint pairs (2k, 2k + 1), the product of their box shares' deviations from the
-    volume has mean 0 in every box of a 2^d grid."""
+    over disjoint pairs (2k, 2k + 1), the product of any feature of trial 2k's set and any
+    feature of trial 2k + 1's (box shares on a 2^d grid and coordinate means, each less its
+    expectation) has mean 0 (a set and its reflection correlate across features, not only
+    within one)."""
     cases = _cases(sampler, INDEPENDENCE_CASES)
-    delta = ALPHA["trial_independence"] / sum(2**dim for dim, _ in cases)
+    delta = ALPHA["trial_independence"] / sum((2**dim + dim) ** 2 for dim, _ in cases)
     sets = 2 * (_sets(sampler, INDEPENDENCE_SETS) // 2)
     for dim, n in cases:
         points = engine_sets(sampler, "trial_independence", n, dim, SEED + 1, sets)
@@ -92,16 +104,20 @@ def check_trial_independence(sampler: Sampler) -> None:
                 sampler, "trial_independence",
                 f"n {n}, dim {dim}: {sets - distinct} of {sets} trials drew a set another "
                 f"trial drew too (shared streams)")
-        deviation = _box_fractions(points, 2) - 2.0**-dim
-        products = (deviation[0::2] * deviation[1::2] + 1) / 2  # in [0, 1], mean 1/2
+        features = _features(points)
+        width = features.shape[1]
+        products = features[0::2, :, None] * features[1::2, None, :]  # (pairs, k, k')
+        products = (products.flatten(1) + 1) / 2  # in [0, 1], mean 1/2
         excess = (products.mean(0) - 0.5).abs() - empirical_bernstein(products, delta)
         if bool((excess > 0).any()):
-            box = int(excess.argmax())
+            first, second = divmod(int(excess.argmax()), width)
+            names = [f"box {b}" for b in range(2**dim)] + [f"mean of x_{j}" for j in range(dim)]
             raise ConformanceError(
                 sampler, "trial_independence",
-                f"n {n}, dim {dim}: the box shares of trials 2k and 2k + 1 are correlated in "
-                f"box {box} of the 2^{dim} grid (mean product of deviations "
-                f"{2 * float(products.mean(0)[box]) - 1:.3g}, false-alarm rate {delta:.1e})")
+                f"n {n}, dim {dim}: trial 2k's {names[first]} and trial 2k + 1's "
+                f"{names[second]} are correlated over {sets // 2} pairs (mean product "
+                f"{2 * float(products.mean(0)[first * width + second]) - 1:.3g}, false-alarm "
+                f"rate {delta:.1e})")
 
 
 @contextmanager
@@ -145,6 +161,9 @@ def check_stream_consistency(sampler: Sampler) -> None:
                 raise ConformanceError(sampler, check,
                                        f"n {n}, dim {dim}, {chunks} chunks: ranges "
                                        f"{cuts} concatenated differ from the whole sets")
+            broken = chunks > 1 and strata_broken(sampler, whole, n, dim, torch.float64)
+            if broken:
+                raise ConformanceError(sampler, check, f"built in {chunks} chunks: {broken}")
             estimates = {}
             for budget in ("1GiB", "256KiB"):
                 try:

@@ -467,7 +467,13 @@ class Sampler(ABC):
     def _sample_streams(self, n: int, dim: int, generators: list[torch.Generator]) -> torch.Tensor:
         out = torch.empty(len(generators), n, dim, dtype=torch.float64)
         for k, generator in enumerate(generators):
-            out[k] = self._sample(n, dim, 1, generator)[0]
+            points = self._sample(n, dim, 1, generator)
+            if points.dtype != torch.float64:
+                raise LayoutOutputError(
+                    f"{self.name} ({type(self).__name__}) returned {points.dtype} points from "
+                    f"_sample; the contract is torch.float64 (the base class rounds them into "
+                    f"their strata in the dtype asked for)")
+            out[k] = points[0]
         return out
 
     def _sample(self, n: int, dim: int, trials: int, generator: torch.Generator) -> torch.Tensor:
