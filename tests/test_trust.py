@@ -3,12 +3,12 @@ defect (named in its docstring) and passes on the fix."""
 
 from __future__ import annotations
 
-import math
-
+import pytest
 import torch
+from scipy import stats
 
 import stratbench as sb
-from stratbench.core.stats import Z
+from stratbench.core.stats import FALSE_ALARM, Z
 from stratbench.core.streams import chunk_generators, seeded_generators, trial_seed
 
 
@@ -59,3 +59,44 @@ def test_many_trials_never_share_an_estimate():
     32-bit seeds it was 14 pairs."""
     res = sb.run_trials(lambda x: x.sum(-1), "independent", dim=2, n=4, trials=300_000, seed=0)
     assert len(torch.unique(res.estimates)) == 300_000
+
+
+def _chi_square_p_values(images, k):
+    """Per point index i (a column of ``images``), the p-value of the chi-square test that
+    P(image of i = j) = 1/k for j < k."""
+    sets = images.shape[0]
+    counts = torch.stack([torch.bincount(column, minlength=k) for column in images.T])
+    chi2 = ((counts - sets / k) ** 2 / (sets / k)).sum(1)
+    return stats.chi2.sf(chi2.numpy(), k - 1)
+
+
+@pytest.mark.parametrize("name, params, dim, axis", [
+    ("padded", {"block_size": 1}, 2, 1),
+    ("correlated_multi_jittered", {}, 1, 0),
+    ("correlated_multi_jittered", {}, 3, 2),
+])
+def test_every_point_lands_in_each_stratum_alike(name, params, dim, axis):
+    """Kensler's own rotation (by the pattern mod n) does not make each image uniform: at
+    n = 10 over 200 000 patterns its per-index chi-square reaches 82 on 9 degrees of freedom
+    (p = 6e-14). With an independent rotation, point i lies in stratum j with probability 1/n
+    for every i, j (chi-square per point index, Bonferroni over the indices)."""
+    n, sets = 10, 200_000
+    points = sb.samplers.get(name, **params).sample(n, dim, trials=sets,
+                                                    generator=torch.Generator().manual_seed(5))
+    images = (points[..., axis] * n).floor().long()
+    assert float(_chi_square_p_values(images, n).min()) > FALSE_ALARM / n
+
+
+def test_cmj_puts_every_point_in_each_cell_of_a_partial_grid_alike():
+    """Where Kensler's grid has more cells than points, point i lies in cell c with
+    probability 1 / cells for every i and c (the image of i under a rotated hashed permutation
+    of the cells; chi-square per point index)."""
+    from stratbench.samplers.correlated_multi_jittered import kensler_grid
+
+    n, sets = 10, 200_000
+    m, q = kensler_grid(n, 1.0)
+    assert m * q > n
+    points = sb.samplers.get("correlated_multi_jittered").sample(
+        n, 2, trials=sets, generator=torch.Generator().manual_seed(9))
+    cell = (points[..., 1] * q).floor().long() * m + (points[..., 0] * m).floor().long()
+    assert float(_chi_square_p_values(cell, m * q).min()) > FALSE_ALARM / n

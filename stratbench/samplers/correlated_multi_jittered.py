@@ -79,6 +79,10 @@ def cmj_points(n: int, index: torch.Tensor, pattern: torch.Tensor, jitter: torch
     return jitter
 
 
+#: key words per block of axes (see :meth:`CorrelatedMultiJittered.key_words`)
+WORDS_PER_BLOCK = 3
+
+
 class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
     """Correlated multi-jittered (Kensler 2013): one shared row and column permutation; any n.
 
@@ -125,7 +129,10 @@ class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
                 for s in pair_strata(dims, n, m, q)]
 
     def key_words(self, n, dim):
-        return 2 * len(dimension_blocks(dim))
+        """Per block of axes: the pattern, the shuffle of its cells (a 1D set's rotation) and
+        that shuffle's rotation, drawn independently (an image of Kensler's own rotation,
+        ``pattern mod n``, is not uniform)."""
+        return WORDS_PER_BLOCK * len(dimension_blocks(dim))
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         jitter = uniform_range(generators, stop - start, dim, dtype)
@@ -135,19 +142,21 @@ class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
         cells = math.prod(kensler_grid(n, self.aspect))
         full = cells == n
         for block, dims in enumerate(dimension_blocks(dim)):
-            pattern, shuffle = keys[:, 2 * block], keys[:, 2 * block + 1]
+            pattern, shuffle, turn = (keys[:, WORDS_PER_BLOCK * block + k].view(-1, 1)
+                                      for k in range(WORDS_PER_BLOCK))
             lo = dims[0]
             if len(dims) == 1:  # a 1D Latin set: (pi(i) + u) / n
-                rows = kensler_permute(index.view(1, -1), n, pattern.view(-1, 1))
+                rows = kensler_permute(index.view(1, -1), n, pattern, rotation=shuffle)
                 jitter[:, :, lo].add_(rows).div_(n)
                 continue
             # Kensler's permute(s, N, p * 0x51633e2d) decorrelates the pairs; where the grid has
             # more cells than points, each set and pair takes the cells the first n indices
             # of a hashed permutation of all m * q name (a fixed choice would leave cells that
             # no set ever samples, and bias the estimate)
-            if full:
-                where = index if block == 0 else kensler_permute(index.view(1, -1), n, shuffle.view(-1, 1))
+            if full and block == 0:
+                where = index
             else:
-                where = kensler_permute(index.view(1, -1), cells, shuffle.view(-1, 1))
-            cmj_points(n, where, pattern, jitter[:, :, lo:lo + 2], self.aspect)  # in place
+                where = kensler_permute(index.view(1, -1), n if full else cells, shuffle,
+                                        rotation=turn)
+            cmj_points(n, where, pattern.view(-1), jitter[:, :, lo:lo + 2], self.aspect)  # in place
         return jitter

@@ -286,18 +286,19 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
     scale, across, down, nf = factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3]
     for s in range(sets):
         for lo in range(0, dim, 2):
-            p, shuffle = keys[s, lo] & _M32, keys[s, lo + 1] & _M32
+            word = 3 * (lo // 2)  # the pattern, the cell shuffle and its rotation
+            p, shuffle, turn = keys[s, word] & _M32, keys[s, word + 1] & _M32, keys[s, word + 2] & _M32
             _fill_range(cell, start)
-            if lo + 1 == dim:  # a 1D Latin set: (pi(i) + u) / n
+            if lo + 1 == dim:  # a 1D Latin set: (pi(i) + u) / n, rotated independently
                 pattern[0] = p
-                _permute_array(cell, pattern, un, p % un, todo)
+                _permute_array(cell, pattern, un, shuffle % un, todo)
                 typed[0, :count] = cell
                 for i in range(count):
                     jitter[s, i, lo] = (jitter[s, i, lo] + typed[0, i]) / nf
                 break
             if lo or cells != n:
                 pattern[0] = shuffle
-                _permute_array(cell, pattern, length, shuffle % length, todo)
+                _permute_array(cell, pattern, length, turn % length, todo)
             for table, size, multiplier in ((sx, um, _CMJ_X), (sy, uq, _CMJ_Y)):
                 pattern[0] = (p * multiplier) & _M32
                 _fill_range(table, 0)

@@ -8,7 +8,7 @@ from . import rates
 from .base import Sampler, Stratification, integer_root
 from .cells import jitter_range, point_index, uniform_range
 from .pairs import dimension_blocks
-from .permutations import shuffled_index
+from .permutations import rotated_permute
 
 
 class Padded(Sampler):
@@ -27,11 +27,14 @@ class Padded(Sampler):
         Points in each block cell; default 1.
 
     Index-wise: point i of block b is the jittered point pi_b(i) of that block (pi_0 the
-    identity), pi_b a uniform permutation when the set is one chunk and Kensler's hashed
-    permutation keyed by the set's key word b otherwise.
+    identity), pi_b Kensler's hashed permutation selected by a key word of the set and
+    rotated by another, drawn independently, so that pi_b(i) is uniform over range(n) for
+    every i (Kensler's own rotation, by the pattern mod n, is not). Every n, whole or in
+    chunks, uses this one family of permutations: not uniform draws from all n!
+    permutations, but each point's cell in each block is uniform.
     """
 
-    sorts = True
+    sorts = False
     index_wise = True
 
     def expected_slope(self, smoothness, dim, additive=False):
@@ -77,15 +80,15 @@ class Padded(Sampler):
         ]
 
     def key_words(self, n, dim):
-        return len(dimension_blocks(dim, self.block_size)) - 1
+        """A pattern and an independent rotation per block joined to the first."""
+        return 2 * (len(dimension_blocks(dim, self.block_size)) - 1)
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         offsets = uniform_range(generators, stop - start, dim, dtype)
         index = point_index(start, stop, offsets.device)
-        whole = self.chunk_count(n, dim) == 1
         for block, dims in enumerate(dimension_blocks(dim, self.block_size)):
-            where = index if block == 0 else shuffled_index(index, n, keys[:, block - 1],
-                                                            generators, whole)
+            where = index if block == 0 else rotated_permute(
+                index.view(1, -1), n, keys[:, 2 * block - 2:2 * block].unsqueeze(1))
             lo, hi = dims[0], dims[-1] + 1
             offsets[:, :, lo:hi] = jitter_range(self._cells(n, len(dims)), self.per_stratum, where,
                                                 offsets[:, :, lo:hi].contiguous())

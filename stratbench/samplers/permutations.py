@@ -158,18 +158,3 @@ def indexed_pattern(pattern: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
     ``mix32(pattern + index * 0x9E3779B9)``, so that each row or column of a layout draws its
     own hashed permutation from one key word."""
     return mix32((pattern + index * GOLDEN32) & MASK32)
-
-
-def shuffled_index(index: torch.Tensor, n: int, keys: torch.Tensor,
-                   generators: list[torch.Generator], whole: bool) -> torch.Tensor:
-    """Where each set's random permutation of ``range(n)`` sends ``index``: int64
-    ``(sets, len(index))``.
-
-    A set built in one chunk (``whole``; ``index`` is then ``range(n)``) draws a uniform
-    permutation from its generator (one random number per element); a set built in chunks
-    uses Kensler's hashed permutation selected by its key word ``keys[k]`` (int64 ``(sets,)``),
-    which every chunk evaluates alike.
-    """
-    if whole:
-        return permutation_streams(generators, 1, n)[:, 0]
-    return kensler_permute(index.view(1, -1), n, keys.view(-1, 1))
