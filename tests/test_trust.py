@@ -100,3 +100,37 @@ def test_cmj_puts_every_point_in_each_cell_of_a_partial_grid_alike():
         n, 2, trials=sets, generator=torch.Generator().manual_seed(9))
     cell = (points[..., 1] * q).floor().long() * m + (points[..., 0] * m).floor().long()
     assert float(_chi_square_p_values(cell, m * q).min()) > FALSE_ALARM / n
+
+
+def test_code_in_the_cache_runs_only_if_it_is_the_generated_source(tmp_path, monkeypatch):
+    """A file planted in the cache under a kernel's name used to be executed as it was."""
+    import os
+
+    from stratbench.core import cache
+    from stratbench.quality import _fast
+
+    monkeypatch.setenv(cache.ENV, str(tmp_path))
+    source = _fast.kernel_source("centered", 2)
+    name = _fast.kernel_file_name("centered", 2, source)
+    planted = tmp_path / "kernels" / name
+    planted.parent.mkdir(parents=True)
+    marker = tmp_path / "ran"
+    planted.write_text(f"open({str(marker)!r}, 'w').close()\n" + source)
+    assert not cache.trusted_code(planted, source)
+    _fast._generated.cache_clear()
+    try:
+        if _fast.available():
+            _fast._generated("centered", 2)
+            assert not marker.exists()  # the planted code never ran
+            assert planted.read_text() == source  # replaced by the generated source
+            assert cache.trusted_code(planted, source)
+        os.chmod(planted, 0o666)  # writable by others: refused even with the right text
+        planted.write_text(source)
+        assert not cache.trusted_code(planted, source)
+        os.chmod(planted, 0o644)
+        os.chmod(planted.parent, 0o777)  # a folder others can write, without the sticky bit
+        assert not cache.trusted_code(planted, source)
+        os.chmod(planted.parent, 0o1777)
+        assert cache.trusted_code(planted, source)
+    finally:
+        _fast._generated.cache_clear()

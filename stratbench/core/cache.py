@@ -8,6 +8,7 @@ build the same object both succeed and read a complete file.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -46,12 +47,37 @@ def save_array(name: str, array: np.ndarray) -> Path | None:
     return _save(name, lambda out: np.save(out, array, allow_pickle=False))
 
 
-def save_text(name: str, text: str) -> Path | None:
-    """Store ``text`` (UTF-8) as ``name``; returns the path, or None as :func:`save_array`."""
-    return _save(name, lambda out: out.write(text.encode()))
+def save_text(name: str, text: str, mode: int | None = None) -> Path | None:
+    """Store ``text`` (UTF-8) as ``name``; returns the path, or None as :func:`save_array`.
+    ``mode``: the file's permissions (default :data:`FILE_MODE`)."""
+    return _save(name, lambda out: out.write(text.encode()), mode)
 
 
-def _save(name: str, write) -> Path | None:
+#: permissions of cached code: writable by its owner only, whatever the umask
+CODE_MODE = 0o644 & ~_UMASK
+
+
+def trusted_code(path: Path, source: str) -> bool:
+    """Whether the cached file ``path`` may be run as the code ``source``: it holds exactly
+    that text, it is a regular file owned by this user (or root), and neither it nor its
+    folder can be written by other users (a folder with the sticky bit, like /tmp, only by
+    their owners). A file planted in a shared cache fails one of these and is never run."""
+    try:
+        info = path.lstat()
+        folder = path.parent.stat()
+        held = path.read_bytes()
+    except OSError:
+        return False
+    others = stat.S_IWGRP | stat.S_IWOTH
+    owners = {os.getuid(), 0}
+    if not stat.S_ISREG(info.st_mode) or info.st_uid not in owners or info.st_mode & others:
+        return False
+    if folder.st_mode & others and not folder.st_mode & stat.S_ISVTX:
+        return False
+    return held == source.encode()
+
+
+def _save(name: str, write, mode: int | None = None) -> Path | None:
     """Write a file of the cache atomically: ``write(handle)`` into a temporary, renamed."""
     path = cache_dir() / name
     try:
@@ -59,7 +85,7 @@ def _save(name: str, write) -> Path | None:
         handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
         with os.fdopen(handle, "wb") as out:
             write(out)
-        os.chmod(temporary, FILE_MODE)
+        os.chmod(temporary, FILE_MODE if mode is None else mode)
         os.replace(temporary, path)
     except OSError:
         return None

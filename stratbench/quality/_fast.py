@@ -114,15 +114,27 @@ def kernel_source(kind: str, dim: int, cached: bool = True) -> str:
         total=" + ".join(f"t{r}" for r in range(rows)))
 
 
+def kernel_file_name(kind: str, dim: int, source: str) -> str:
+    """The cache file of the generated kernel ``source`` of ``kind`` in ``dim`` dims."""
+    return f"discrepancy_{kind}_{dim}_{hashlib.sha256(source.encode()).hexdigest()[:12]}.py"
+
+
 @lru_cache(maxsize=None)
 def _generated(kind: str, dim: int):
     """``after_blocks`` of the generated module, loaded from the user cache (compiled code
-    kept there by numba) or, where the cache cannot be written or read, built in memory."""
+    kept there by numba) or, where the cache cannot be written or read, built in memory.
+
+    A cached file is run only if it holds exactly the generated source and no other user
+    can write it or its folder (:func:`~stratbench.core.cache.trusted_code`); any other file
+    of that name is replaced (or, in a folder others can write, ignored)."""
     source = kernel_source(kind, dim)
-    name = f"discrepancy_{kind}_{dim}_{hashlib.sha256(source.encode()).hexdigest()[:12]}"
-    path = cache.cache_dir() / "kernels" / f"{name}.py"
-    if not path.is_file():
-        path = cache.save_text(f"kernels/{name}.py", source)
+    file = kernel_file_name(kind, dim, source)
+    name = file.removesuffix(".py")
+    path = cache.cache_dir() / "kernels" / file
+    if not cache.trusted_code(path, source):  # absent, changed, or writable by others
+        path = cache.save_text(f"kernels/{file}", source, mode=cache.CODE_MODE)
+    if path is not None and not cache.trusted_code(path, source):
+        path = None  # a folder others can write: build in memory instead
     module_name = f"stratbench_kernels.{name}"
     if path is not None:
         try:
