@@ -1,5 +1,5 @@
-# Stratification x importance sampling: stratify the uniforms, then warp (the seed's last
-# section). Each integrand names the warps that fit it.
+# Stratification x importance sampling: stratify the uniforms, then warp (the last section of
+# the CGAFaq entry on stratified sampling). Each integrand names the warps that fit it.
 #
 # - genz_gaussian (a = 5, a peak at the centre) with the uniform density and a truncated
 #   normal near its shape: importance sampling lowers the constant, the smooth warp keeps

@@ -32,8 +32,6 @@ EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 LOCAL_RESULTS = Path("results") / "local"
 #: set to print the traceback of a failure while running
 DEBUG_ENV = "STRATBENCH_DEBUG"
-#: the scheduler to run on when neither --workers nor --scheduler is given (Dask's own name)
-SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 
 
 class UsageError(Exception):
@@ -61,8 +59,9 @@ def _add_run(parser: argparse.ArgumentParser) -> None:
                        help="run shards on a local Dask cluster of N worker processes "
                             "(needs the dask extra)")
     where.add_argument("--scheduler", metavar="ADDRESS",
-                       help=f"run shards on the Dask cluster at ADDRESS (default: "
-                            f"${SCHEDULER_ENV} when set)")
+                       help="run shards on the Dask cluster at ADDRESS (without --workers or "
+                            "--scheduler everything runs in this process, whatever the "
+                            "environment says)")
     parser.add_argument("--threads-per-worker", type=int, metavar="T", default=None,
                         help="torch threads per Dask shard (default: the config's threads, "
                              "else 1)")
@@ -77,7 +76,7 @@ def _add_run(parser: argparse.ArgumentParser) -> None:
 def _dask_client(args: argparse.Namespace, experiment):
     """The Dask client the run arguments ask for, or None for an in-process run (Dask is then
     not imported)."""
-    address = args.scheduler or (None if args.workers else os.environ.get(SCHEDULER_ENV))
+    address = args.scheduler
     if not args.workers and not address:
         yield None
         return

@@ -196,10 +196,18 @@ def test_an_unreachable_scheduler_exits_2_naming_it_and_writes_nothing(tmp_path,
     assert main(["run", str(config), "--out", str(tmp_path / "out"), "--scheduler",
                  address]) == 2
     assert f"cannot reach the Dask scheduler at {address}" in capsys.readouterr().err
-    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", address)
-    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
-    assert f"cannot reach the Dask scheduler at {address}" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_without_the_flags_a_run_stays_in_process_whatever_the_environment(tmp_path,
+                                                                         monkeypatch):
+    """The README's promise: DASK_SCHEDULER_ADDRESS alone no longer sends a run to Dask."""
+    monkeypatch.setattr(dask_executor, "CONNECT_TIMEOUT", 1.0)
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://127.0.0.1:9")
+    config = write(tmp_path / "c.yaml", {**SLOW, "trials": 8, "ns": [16, 64],
+                                         "layouts": ["independent"]})
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 0
+    assert (tmp_path / "out" / "cells.csv").exists()
 
 
 def test_workers_times_threads_may_not_exceed_the_cores(tmp_path, capsys):

@@ -17,7 +17,7 @@ MAX_HALFSPACE_TERMS = 2**18
 
 
 class Ball(Integrand):
-    """Ball indicator: f(x) = 1[|x - 1/2| < radius], the seed's pixel coverage in dim dims.
+    """Ball indicator: f(x) = 1[|x - 1/2| < radius], the pixel coverage of the CGAFaq entry on stratified sampling, in dim dims.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""A fixed grid of M^dim strata filled with n / M^dim points each (the seed's pseudocode)."""
+"""A fixed grid of M^dim strata filled with n / M^dim points each (the CGAFaq entry's pseudocode integrateMCStratified)."""
 
 from __future__ import annotations
 
