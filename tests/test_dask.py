@@ -239,3 +239,48 @@ def test_a_plugin_file_layout_runs_on_workers_that_never_imported_it(client, tmp
     on_workers = sb.run_experiment(config, client=client, shard_seconds=0, max_shard_trials=10)
     assert set(on_workers.cells["sampler"]) == {"toy_rows_dask", "independent"}
     assert_identical(on_workers.cells, in_process.cells)
+
+
+KILLED = {"name": "killed", "seed": 4, "trials": 40, "dims": [2], "ns": [4096, 16384, 65536],
+          "integrands": [{"name": "ball", "radius": 0.45}], "layouts": ["independent", "jittered"]}
+
+
+def _kill_a_worker(command: list[str], delay: float) -> tuple[subprocess.CompletedProcess, str]:
+    """Run ``command``; SIGKILL the first worker process ``delay`` s after it appears."""
+    psutil = pytest.importorskip("psutil")
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    parent, victim, deadline = psutil.Process(proc.pid), None, time.time() + 120
+    while proc.poll() is None and victim is None and time.time() < deadline:
+        for child in parent.children(recursive=True):
+            try:
+                if "spawn_main" in " ".join(child.cmdline()):
+                    victim = child
+                    break
+            except psutil.Error:
+                continue
+        time.sleep(0.02)
+    assert victim is not None, "no worker process appeared"
+    time.sleep(delay)
+    victim.send_signal(signal.SIGKILL)
+    out, _ = proc.communicate(timeout=600)
+    return subprocess.CompletedProcess(command, proc.returncode, out), out
+
+
+@pytest.mark.parametrize("delay", [0.0, 3.0])
+def test_a_worker_killed_at_any_moment_start_up_included_does_not_end_the_run(tmp_path, delay):
+    """Killed while its nanny starts it (as soon as the process appears) the worker
+    used to end the run with ``RuntimeError: Nanny failed to start``; the cluster is started
+    again and says so. Killed later, its shards run elsewhere. The numbers are those of an
+    in-process run either way."""
+    config = write(tmp_path / "c.yaml", KILLED)
+    reference = tmp_path / "in_process"
+    assert main(["run", str(config), "--out", str(reference)]) == 0
+    out = tmp_path / "out"
+    done, log = _kill_a_worker([sys.executable, "-m", "stratbench", "run", str(config),
+                                "--out", str(out), "--workers", "2", "--shard-seconds", "0.2"],
+                               delay)
+    assert done.returncode == 0, log
+    if "died while the local cluster started" in log:
+        assert "starting it again (attempt 2 of 3)" in log
+    pd.testing.assert_frame_equal(numbers(read_table(out / "cells.csv")),
+                                  numbers(read_table(reference / "cells.csv")))

@@ -33,6 +33,8 @@ from .sharding import DEFAULT_SHARD_SECONDS, Batch, ExecutorError, pilot_costs, 
 
 #: seconds to wait for a scheduler to answer before giving up
 CONNECT_TIMEOUT = 10.0
+#: attempts at starting a local cluster whose workers die while they start
+START_ATTEMPTS = 3
 #: module names under which plugin files are imported (see :mod:`stratbench.core.plugins`)
 PLUGIN_FILE_PREFIX = "stratbench_plugin_"
 
@@ -56,15 +58,20 @@ def connect(address: str, timeout: float | None = None) -> Client:
 
 @contextmanager
 def local_cluster(workers: int, threads_per_worker: int = 1, *,
-                  oversubscribe: bool = False) -> Iterator[Client]:
+                  oversubscribe: bool = False, notify=None) -> Iterator[Client]:
     """A client of a new ``LocalCluster`` of ``workers`` processes, each running one task at a
     time with ``threads_per_worker`` torch threads; closed on exit.
+
+    A worker that dies while the cluster starts (its nanny then fails to start) does not end
+    the run: the cluster is started again, up to :data:`START_ATTEMPTS` times, and
+    ``notify(message)`` (default: print to stderr) says so. A worker lost once the cluster
+    runs has its shards rerun on the others by the scheduler.
 
     Raises
     ------
     ExecutorError
         ``workers x threads_per_worker`` exceeds this machine's cores and ``oversubscribe``
-        is not set.
+        is not set, or no attempt started the workers.
     """
     for name, value in (("workers", workers), ("threads per worker", threads_per_worker)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -75,8 +82,7 @@ def local_cluster(workers: int, threads_per_worker: int = 1, *,
             f"--workers {workers} x {threads_per_worker} threads = "
             f"{workers * threads_per_worker} exceeds the {cores} cores of this machine; use "
             f"fewer, or pass --oversubscribe to run anyway")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.CRITICAL)
+    cluster = _start_local_cluster(workers, notify)
     client = Client(cluster, set_as_default=False)
     client.stratbench_threads = threads_per_worker
     try:
@@ -84,6 +90,25 @@ def local_cluster(workers: int, threads_per_worker: int = 1, *,
     finally:
         client.close()
         cluster.close()
+
+
+def _start_local_cluster(workers: int, notify=None) -> LocalCluster:
+    """``LocalCluster(n_workers=workers)``, started again where a worker dies while starting
+    (a failed start closes what it started)."""
+    notify = notify or (lambda message: print(message, file=sys.stderr))
+    failure = None
+    for attempt in range(1, START_ATTEMPTS + 1):
+        try:
+            return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                dashboard_address=":0", silence_logs=logging.CRITICAL)
+        except Exception as exc:  # distributed raises RuntimeError("Nanny failed to start")
+            failure = exc
+            if attempt < START_ATTEMPTS:
+                notify(f"stratbench: a Dask worker died while the local cluster started "
+                       f"({type(exc).__name__}: {exc}); starting it again (attempt "
+                       f"{attempt + 1} of {START_ATTEMPTS})")
+    raise ExecutorError(f"the local Dask cluster of {workers} workers failed to start "
+                        f"{START_ATTEMPTS} times (last: {type(failure).__name__}: {failure})")
 
 
 def _pack(batch: Sequence[Shard]) -> bytes:
