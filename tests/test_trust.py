@@ -3,6 +3,7 @@ defect (named in its docstring) and passes on the fix."""
 
 from __future__ import annotations
 
+import pandas as pd
 import pytest
 import torch
 from scipy import stats
@@ -134,3 +135,33 @@ def test_code_in_the_cache_runs_only_if_it_is_the_generated_source(tmp_path, mon
         assert cache.trusted_code(planted, source)
     finally:
         _fast._generated.cache_clear()
+
+
+def test_a_biased_cell_fails_its_verdict_and_the_report_says_so(tmp_path):
+    """A layout biased at small n (every set in the lower half of each axis below n = 8) used
+    to be fitted and called consistent, its bias visible only as a number in cells.csv."""
+    import yaml
+
+    from stratbench.cli import main
+
+    plugin = tmp_path / "biased_layout.py"
+    plugin.write_text(
+        "import torch\n"
+        "from stratbench.samplers import Sampler, register\n\n"
+        "@register('lower_half_when_small')\n"
+        "class LowerHalf(Sampler):\n"
+        "    def _sample(self, n, dim, trials, generator):\n"
+        "        u = torch.rand(trials, n, dim, generator=generator, dtype=torch.float64)\n"
+        "        return u / 2 if n < 8 else u\n")
+    config = tmp_path / "c.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "biased", "seed": 1, "trials": 400, "dims": [2], "ns": [2, 4, 16, 64, 256],
+        "plugins": [str(plugin)], "integrands": [{"name": "product_exp"}],
+        "layouts": ["lower_half_when_small", "independent"]}))
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 0
+    fits = pd.read_csv(tmp_path / "out" / "fits.csv")
+    verdicts = dict(zip(fits["layout_label"], fits["verdict"]))
+    assert verdicts["lower_half_when_small"].startswith("biased")
+    assert not verdicts["independent"].startswith("biased")
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "**Biased cells**" in report and "biased at n = 2, 4" in report

@@ -26,7 +26,7 @@ from scipy import stats
 
 from .. import samplers as _samplers
 from ..core.errors import StratbenchError, StratbenchValueError
-from ..core.stats import FALSE_ALARM, SLOPE_CONFIDENCE
+from ..core.stats import FALSE_ALARM, SLOPE_CONFIDENCE, Z
 from .fit import ConvergenceFit, fit_convergence, fit_power_law, verdict
 from .moments import kurtosis_z
 from .theory import expected_slope, halving_factor
@@ -35,6 +35,11 @@ HEAVY_TAIL_VERDICT = "infinite variance: no slope"
 ZERO_VARIANCE_VERDICT = "zero variance (exact)"
 TOO_FEW_VERDICT = "too few n"
 LOG_FACTOR_VERDICT = "pre-asymptotic: log factor"
+BIASED_VERDICT = "biased: the mean misses the exact value"
+#: the rule that flags a biased cell, stated once (reports quote it)
+BIAS_RULE = (f"a cell whose mean misses the exact value by more than {Z:.2f} standard errors "
+             f"(a {FALSE_ALARM:.0e} two-sided false-alarm rate per cell) is biased: its group "
+             f"gets no slope verdict")
 #: the heavy-tailed-errors warning: its rule, stated once (reports quote it)
 HEAVY_ERRORS_RULE = (
     "a cell's error kurtosis m4/m2² (3 for a normal law) lies above what as many normal "
@@ -53,8 +58,15 @@ FIT_COLUMNS = [
     "asymptotic_n_min", "asymptotic_n_max", "asymptotic_verdict", "pre_asymptotic",
     "cost_exponent", "max_share", "tail_index", "tail_variance",
     "log_power", "finite_n_slope", "asymptotic_finite_n_slope",
-    "kurtosis", "kurtosis_n", "heavy_errors", "warning",
+    "kurtosis", "kurtosis_n", "heavy_errors", "biased_cells", "warning",
 ]
+
+
+def biased_cells(group: pd.DataFrame) -> pd.DataFrame:
+    """The cells of ``group`` whose mean misses the exact value beyond :data:`BIAS_RULE`."""
+    if "bias_z" not in group:
+        return group.iloc[:0]
+    return group[group["bias_z"].abs() > Z]
 
 
 def heavy_tail(group: pd.DataFrame) -> bool:
@@ -212,6 +224,14 @@ def fit_group(group: pd.DataFrame) -> dict:
         "warning": f"heavy-tailed errors (kurtosis {kurtosis:.3g} at N = {kurtosis_n})"
         if heavy else None,
     }
+    biased = biased_cells(group)
+    row["biased_cells"] = len(biased)
+    if len(biased):
+        worst = biased.loc[biased["bias_z"].abs().idxmax()]
+        flagged = (f"biased at n = {', '.join(str(int(n)) for n in biased['n'])}: the mean "
+                   f"misses the exact value by up to {abs(worst['bias_z']):.3g} standard errors"
+                   f" (bias {worst['bias']:.3g} at n = {int(worst['n'])})")
+        row["warning"] = flagged if row["warning"] is None else f"{row['warning']}; {flagged}"
     ns, var, se = group["n"].to_numpy(), group["variance"].to_numpy(), \
         group["variance_stderr"].to_numpy()
     if row["points"] < MIN_POINTS:
@@ -239,6 +259,8 @@ def fit_group(group: pd.DataFrame) -> dict:
         pass
     if heavy_tail(group):
         row.update(verdict=HEAVY_TAIL_VERDICT, asymptotic_verdict=HEAVY_TAIL_VERDICT)
+    elif len(biased):
+        row.update(verdict=BIASED_VERDICT, asymptotic_verdict=BIASED_VERDICT)
     return row
 
 

@@ -16,7 +16,8 @@ from .tails import integrand_tail
 
 COLUMNS = [
     "integrand", "sampler", "warp", "dim", "smoothness", "n_requested", "n", "rounded", "trials",
-    "seed", "dtype", "mean", "variance", "variance_stderr", "stderr", "exact", "bias", "mse",
+    "seed", "dtype", "mean", "variance", "variance_stderr", "stderr", "exact", "bias", "bias_z",
+    "mse",
     "rmse", "abs_exact", "normalised_rmse", "seconds", "seconds_per_trial", "efficiency",
     "kurtosis", "max_share", "tail_index", "tail_ci_low", "tail_ci_high", "tail_variance",
 ]
@@ -26,6 +27,8 @@ def summarise(result: TrialResult, *, smoothness: str | None = None, n_requested
     """One sweep row from a :class:`TrialResult`.
 
     ``mse`` and ``bias`` are against the integrand's exact value (NaN when unknown);
+    ``bias_z`` is the bias in standard errors of the mean (NaN without an exact value or a
+    spread: an unbiased layout's is about standard normal);
     ``normalised_rmse`` divides by the integral of |f| (meaningful for near-zero integrals);
     ``efficiency`` = 1 / (mse * seconds per trial), the work-normalised accuracy.
     """
@@ -38,6 +41,7 @@ def summarise(result: TrialResult, *, smoothness: str | None = None, n_requested
     else:
         mse = bias = math.nan
     per_trial = result.seconds / result.trials
+    stderr = math.sqrt(moments.variance / result.trials) if result.trials > 1 else math.nan
     abs_exact = result.abs_exact
     rmse = math.sqrt(mse) if mse == mse else math.nan
     return {
@@ -48,8 +52,9 @@ def summarise(result: TrialResult, *, smoothness: str | None = None, n_requested
         "trials": result.trials, "seed": result.seed, "dtype": result.dtype,
         "mean": moments.mean, "variance": moments.variance,
         "variance_stderr": moments.variance_stderr,
-        "stderr": math.sqrt(moments.variance / result.trials) if result.trials > 1 else math.nan,
-        "exact": math.nan if exact is None else exact, "bias": bias, "mse": mse, "rmse": rmse,
+        "stderr": stderr,
+        "exact": math.nan if exact is None else exact, "bias": bias,
+        "bias_z": bias / stderr if stderr > 0 else math.nan, "mse": mse, "rmse": rmse,
         "abs_exact": math.nan if abs_exact is None else abs_exact,
         "normalised_rmse": rmse / abs_exact if abs_exact else math.nan,
         "seconds": result.seconds, "seconds_per_trial": per_trial,

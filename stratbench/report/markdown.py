@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..analysis.fits import (GROUP, HEAVY_ERRORS_RULE, HEAVY_TAIL_VERDICT, LOG_FACTOR_VERDICT,
+from ..analysis.fits import (BIAS_RULE, GROUP, HEAVY_ERRORS_RULE, HEAVY_TAIL_VERDICT, LOG_FACTOR_VERDICT,
                              MIN_POINTS, fit_table)
 from ..core.domains import DEFAULT_WARP
 from ..core.stats import SLOPE_CONFIDENCE
@@ -248,6 +248,12 @@ def render_markdown(manifest: dict, cells: pd.DataFrame, fits: pd.DataFrame,
     lines = _header(manifest)
     lines += ["## Convergence: fitted against expected slopes", "", *_verdict_text(fits),
               frame_table(_slope_rows(fits)), ""]
+    biased = fits[fits["biased_cells"].fillna(0) > 0] if "biased_cells" in fits else fits.iloc[:0]
+    if len(biased):
+        lines += [f"**Biased cells** ({BIAS_RULE}):", ""]
+        lines += [f"- {f['integrand_label']}, dim {int(f['dim'])}, {f['layout_label']}, "
+                  f"{_warp_shown(f)}: {f['warning']}" for _, f in biased.iterrows()]
+        lines.append("")
     heavy = fits[(fits["tail_index"] < 2) & (fits["tail_variance"] == "finite")]
     if len(heavy):
         lines += ["Heavy-tailed samples of a bounded h (finite variance, but the sampled tail "
