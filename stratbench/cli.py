@@ -223,6 +223,17 @@ def _bench() -> dict:
 SUBCOMMANDS.update(_bench())
 
 
+def _regenerate():
+    from . import regenerate
+
+    return regenerate
+
+
+SUBCOMMANDS["regenerate"] = (
+    "run every committed result again from a clean, committed tree",
+    lambda parser: _regenerate().add_arguments(parser), lambda args: _regenerate().run(args))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand of :data:`SUBCOMMANDS`."""
     parser = argparse.ArgumentParser(

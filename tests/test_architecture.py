@@ -20,7 +20,7 @@ STAGES = {
     "stratbench.experiment.run": 6, "stratbench.experiment.executors": 6,
     "stratbench.bench": 7,
     "stratbench.conformance": 8, "stratbench.testing": 8, "stratbench.selfcheck": 8,
-    "stratbench.cli": 8, "stratbench": 8,
+    "stratbench.cli": 8, "stratbench.regenerate": 8, "stratbench": 8,
 }
 #: stages a folder must not import although they come earlier (validation is the layouts' and
 #: registries' business, not the engine's or the analysis')

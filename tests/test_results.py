@@ -7,6 +7,7 @@ import json
 import math
 import os
 import re
+import subprocess
 import sys
 
 import numpy as np
@@ -27,6 +28,9 @@ from stratbench.experiment.store import ResultsError
 from stratbench.samplers.base import Sampler
 
 from stratbench.core.stats import Z  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def tiny(**changes) -> dict:
@@ -272,3 +276,61 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere(monkeypatch):
     assert lines[-1].startswith("tiny: 6/6 cells (100.0%)") and lines[-1].endswith("done")
     assert "\r" not in log.getvalue()
     assert quiet.getvalue() == ""
+
+
+# ------------------------------------------------------------ committed results' provenance
+
+def _git(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True)
+
+
+def _committed_manifests() -> list[tuple[Path, dict]]:
+    out = []
+    for path in sorted((REPO / "results").glob("*/manifest.json")):
+        manifest = json.loads(path.read_text())
+        git = manifest.get("git") or {"commit": manifest.get("git_commit"),
+                                      "dirty": manifest.get("git_dirty")}
+        out.append((path, git))
+    return out
+
+
+def test_every_committed_result_names_a_clean_commit_of_this_history():
+    """Each manifest's commit is an ancestor of HEAD and its tree was clean (outside results/);
+    ``stratbench regenerate`` makes them so."""
+    if _git("rev-parse", "HEAD").returncode:
+        pytest.skip("not a git checkout")
+    if _git("rev-parse", "--is-shallow-repository").stdout.strip() == "true":
+        pytest.skip("a shallow clone holds too little history to check ancestry")
+    manifests = _committed_manifests()
+    assert len(manifests) >= 14
+    for path, git in manifests:
+        assert git["dirty"] is False, f"{path} records a dirty tree"
+        assert _git("merge-base", "--is-ancestor", git["commit"], "HEAD").returncode == 0, \
+            f"{path} records commit {git['commit']}, not an ancestor of HEAD"
+
+
+def test_committed_reports_name_no_file_outside_the_repository():
+    for path in sorted((REPO / "results").glob("*/report.md")):
+        text = path.read_text(encoding="utf-8")
+        assert "THEORY.md" not in text and "../shared" not in text, path
+        assert "seed text" not in text.lower(), path
+        assert "/work/" not in text, path  # no path of the machine that ran it
+
+
+def test_regenerate_refuses_a_tree_with_changes_and_names_them(tmp_path, capsys):
+    from stratbench import regenerate
+
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "results" / "quick").mkdir(parents=True)
+    (tmp_path / "pyproject.toml").write_text("")
+    (tmp_path / "configs" / "quick.yaml").write_text((REPO / "configs" / "quick.yaml").read_text())
+    for args in (["add", "-A"], ["-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "x"]):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True)
+    (tmp_path / "configs" / "quick.yaml").write_text("changed: true\n")
+    with pytest.raises(regenerate.RegenerateError, match="configs/quick.yaml"):
+        regenerate.regenerate(tmp_path)
+    with pytest.raises(regenerate.RegenerateError, match="no committed results named nothing"):
+        regenerate.commands(tmp_path, ["nothing"])
+    assert regenerate.commands(tmp_path)["quick"][:4] == ["-m", "stratbench", "run",
+                                                          "configs/quick.yaml"]

@@ -137,14 +137,23 @@ def _run(args: list[str], cwd: Path) -> str | None:
 
 def git_state(where: str | Path | None = None) -> dict[str, Any]:
     """``{"commit": sha or None, "dirty": bool or None}`` of the checkout holding ``where``
-    (default: the stratbench package); both None outside a git checkout.
+    (default: the stratbench package); both None outside a git checkout. "dirty" counts
+    changes outside the checkout's ``results/`` only: results written by earlier runs of a
+    regeneration do not change the code that computes the next ones.
     """
     where = Path(where) if where else Path(__file__).resolve().parent
     commit = _run(["git", "rev-parse", "HEAD"], where)
     if commit is None:
         return {"commit": None, "dirty": None}
-    status = _run(["git", "status", "--porcelain"], where)
+    status = _run(["git", "status", "--porcelain", "--", ":(top)", ":(exclude,top)results"],
+                  where)
     return {"commit": commit.strip(), "dirty": None if status is None else bool(status.strip())}
+
+
+def command_line() -> list[str]:
+    """The command as a user would type it: ``stratbench`` and its arguments (the program's
+    own path, e.g. a checkout's ``stratbench/__main__.py``, says nothing about the run)."""
+    return ["stratbench", *sys.argv[1:]]
 
 
 def package_versions() -> dict[str, str | None]:
@@ -190,7 +199,7 @@ def new_manifest(config: dict, cells_total: int, resolved_ns: dict) -> dict[str,
         "seed": config["seed"], "resolved_ns": resolved_ns, "cells_total": cells_total,
         "cells_done": 0, "started": now(), "finished": None, "resumed": [],
         "torch_threads": torch.get_num_threads(), "versions": package_versions(),
-        "git": git_state(), "machine": machine(), "argv": sys.argv,
+        "git": git_state(), "machine": machine(), "argv": command_line(),
     }
 
 
