@@ -10,7 +10,7 @@ import torch
 
 from ..core.errors import StratbenchValueError
 from .base import Integrand
-from ..core.params import as_tensor, real, vector
+from ..core.params import as_tensor, flag, real, vector
 
 #: most grouped vertex terms the half-space volume formula may enumerate
 MAX_HALFSPACE_TERMS = 2**18
@@ -242,22 +242,40 @@ class ProductExp(Integrand):
     offset : float
         A constant added to f (default 0); a large one (1e8) tests that means and variances
         do not lose the small part to cancellation.
+    centered : bool
+        Each factor less its mean, f(x) = prod (exp(x_i) - (e - 1)) + offset: the top-order
+        interaction alone (every lower ANOVA term is 0), so that layouts which stratify
+        projections (Latin rows, multi-jittered) show their rate on the interaction without
+        the faster transient of the additive part.
 
     Notes
     -----
-    I = (e - 1)^d + offset.
+    I = (e - 1)^d + offset; centered, I = offset.
     """
 
     smoothness = "smooth"
 
-    def __init__(self, dim: int, offset: float = 0.0):
+    def __init__(self, dim: int, offset: float = 0.0, centered: bool = False):
         super().__init__(dim)
         self.offset = real(offset, "offset", "product_exp")
-        self.nonnegative = self.offset >= 0  # a negative offset can make f change sign
+        self.centered = flag(centered, "centered", "product_exp")
+        # a negative offset, or centred factors, can make f change sign
+        self.nonnegative = self.offset >= 0 and not self.centered
 
     def _evaluate(self, x):
-        values = torch.exp(x.sum(-1))
+        if self.centered:
+            values = torch.expm1(x).sub_(math.expm1(1.0) - 1.0).prod(-1)
+        else:
+            values = torch.exp(x.sum(-1))
         return values + self.offset if self.offset else values
 
     def _exact(self):
-        return math.expm1(1.0) ** self.dim + self.offset
+        return (0.0 if self.centered else math.expm1(1.0) ** self.dim) + self.offset
+
+    def _abs_exact(self):
+        """Centred, without offset: prod of int |exp(t) - (e - 1)| dt = 2 ((e - 1) t0 -
+        (e - 2)) with t0 = log(e - 1), the factor's root; None otherwise."""
+        if not self.centered or self.offset:
+            return None
+        root = math.log(math.e - 1)
+        return (2 * ((math.e - 1) * root - (math.e - 2))) ** self.dim
