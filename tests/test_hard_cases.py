@@ -20,12 +20,20 @@ LAYOUTS = sb.samplers.buildable()
 @pytest.mark.parametrize("alpha", [0.25, 0.45, 0.6, 0.75])
 @pytest.mark.parametrize("name", LAYOUTS)
 def test_singular_product_never_gives_inf_or_nan(name, alpha, dtype):
-    """Open-interval uniforms keep x^-alpha finite for every layout, in float32 too."""
+    """Open-interval uniforms keep x^-alpha finite for every layout, in float32 too: the
+    smallest coordinate of the sets the engine integrates is positive in their dtype (so
+    run_trials, which refuses non-finite values, completes), and where the variance is
+    finite (alpha < 1/2) the estimate is unbiased within Z standard errors."""
     dim = 2
-    n = sb.samplers.get(name).round_n(1024, dim)
-    res = sb.run_trials(sb.integrands.get("singular_product", dim=dim, alpha=alpha), name,
-                        dim=dim, n=n, trials=64, seed=1, dtype=dtype)
-    assert bool(torch.isfinite(res.estimates).all())
+    layout = sb.samplers.get(name)
+    n = layout.round_n(1024, dim)
+    f = sb.integrands.get("singular_product", dim=dim, alpha=alpha)
+    points = layout.sample_range(n, dim, 0, n, seed=1, trials=64, dtype=dtype)
+    assert points.dtype == dtype and float(points.min()) > 0
+    assert bool(torch.isfinite(f(points)).all())
+    res = sb.run_trials(f, name, dim=dim, n=n, trials=64, seed=1, dtype=dtype)
+    if alpha < 0.5:
+        assert abs(res.mean - f.exact) <= Z * res.stderr
 
 
 @pytest.mark.parametrize("alpha, verdict", [(0.25, "finite"), (0.6, "infinite"), (0.75, "infinite")])
@@ -75,14 +83,16 @@ def test_near_zero_integral_reports_error_against_integral_of_abs():
 
 def test_large_offset_keeps_mean_and_variance():
     """f + 1e8: the engine sums h - h[0] and the moments are two-pass around the mean, so the
-    only loss is the rounding of f + 1e8 itself (ulp 1.5e-8 per value)."""
+    only losses are the rounding of each f + 1e8 (at most half an ulp of 1e8, 7.5e-9, so their
+    mean too) and the rounding of the estimate itself to a float64 near 1e8 (another half
+    ulp): one ulp of 1e8 in all."""
     def f(x):
         return torch.exp(x).prod(-1)
 
     plain = sb.run_trials(f, "jittered", dim=2, n=4096, trials=100, seed=3)
     shifted = sb.run_trials(lambda x: f(x) + 1e8, "jittered", dim=2, n=4096, trials=100, seed=3)
     rounding = math.ulp(1e8) / 2
-    assert (shifted.estimates - 1e8 - plain.estimates).abs().max().item() <= rounding
+    assert (shifted.estimates - 1e8 - plain.estimates).abs().max().item() <= 2 * rounding
     sd = math.sqrt(plain.variance)
     assert abs(math.sqrt(shifted.variance) - sd) <= 2 * rounding
     naive = float((shifted.estimates**2).mean() - shifted.estimates.mean() ** 2)

@@ -71,7 +71,7 @@ CASES: dict[str, list[Case]] = {
     "sum_squared": [Case(1), Case(3), Case(5)],
     "sum_exp": [Case(1), Case(3), Case(6)],  # additive
     "periodic_product": [Case(1), Case(3), Case(2, {"c": [0.9, -0.4]})],
-    "product_exp": [Case(1), Case(2), Case(3), Case(6), Case(2, {"offset": 1e8}),
+    "product_exp": [Case(1), Case(2), Case(3), Case(6), Case(2, {"offset": 1e8}), Case(2, {"centered": True}),
                     Case(1, {"offset": -2.0})],
     "bilinear": [Case(1), Case(2), Case(3), Case(5)],
     "pixel_edge": [Case(2), Case(2, {"angle": 2.2, "offset": -0.4}),
@@ -612,6 +612,7 @@ BAD = [
     ("genz_gaussian", 1, {"a": 2.2e-311}, ValueError, "a"),
     ("genz_gaussian", 1, {"a": 1e200}, ValueError, "a"),
     ("product_exp", 2, {"offset": "big"}, TypeError, "offset"),
+    ("product_exp", 2, {"centered": "yes"}, TypeError, "centered"),
     ("pixel_edge", 2, {"offset": 1.0}, ValueError, "offset"),
     ("pixel_edge", 2, {"angle": float("inf")}, ValueError, "angle"),
     ("pixel_edge", 3, {}, ValueError, "dim"),

@@ -1,13 +1,17 @@
 """Property-based checks: any parameters give a valid result or a clear stratbench error.
 
-Each test counts how many generated cases gave a valid result and fails when too few did
-(:data:`MIN_VALID_SHARE`), so a registry that rejected every input could not pass.
+Each test runs per registered name and counts how many generated cases gave a valid result
+for that name, failing when too few did (:data:`MIN_VALID_SHARE`): a layout, integrand or warp
+that rejected every input could not pass, even when the others are valid (a threshold pooled
+over the names let a layout with no valid case through).
 """
 
 from __future__ import annotations
 
 import math
 from collections import Counter
+
+import pytest
 
 import torch
 from hypothesis import HealthCheck, given, settings
@@ -55,16 +59,37 @@ def check_mostly_valid(check, what: str, examples: int) -> None:
     assert_enough_valid(outcomes, what)
 
 
-def parameters_for(registry, name, draw):
-    accepted = [p for p in registry.parameters(name) if p != "dim"]
+def parameters_for(registry, name, draw, required=None):
+    """Random values for a random subset of ``name``'s parameters; ``required``: strategies
+    of parameters every case draws (a path that must exist)."""
+    required = required or {}
+    accepted = [p for p in registry.parameters(name) if p != "dim" and p not in required]
     chosen = draw(st.lists(st.sampled_from(accepted), unique=True)) if accepted else []
-    return {key: draw(values) for key in chosen}
+    return {**{key: draw(values) for key in chosen},
+            **{key: draw(strategy) for key, strategy in required.items()}}
 
 
-def test_samplers_give_points_or_a_clear_error():
+@pytest.fixture(scope="module")
+def point_files(tmp_path_factory):
+    """A file of one set and a folder of sets, for ``from_file``'s path."""
+    from stratbench.samplers.point_files import write_points
+
+    root = tmp_path_factory.mktemp("point_files")
+    gen = torch.Generator().manual_seed(3)
+    one = write_points(root / "one.dat",
+                       sb.samplers.get("jittered").sample(64, 2, generator=gen)[0].numpy())
+    for t, points in enumerate(sb.samplers.get("sobol").sample(32, 3, trials=4,
+                                                               generator=gen).numpy()):
+        write_points(root / "sets" / f"{t:02d}.npy", points)
+    return [str(one), str(root / "sets")]
+
+
+@pytest.mark.parametrize("name", sb.samplers.names())
+def test_samplers_give_points_or_a_clear_error(name, point_files):
+    required = {"path": st.sampled_from(point_files)} if name == "from_file" else None
+
     def check(data) -> bool:
-        name = data.draw(st.sampled_from(sb.samplers.names()))
-        params = parameters_for(sb.samplers.registry, name, data.draw)
+        params = parameters_for(sb.samplers.registry, name, data.draw, required)
         n = data.draw(st.integers(min_value=-2, max_value=300))
         dim = data.draw(st.integers(min_value=-1, max_value=7))
         admissible = data.draw(st.booleans())  # half the cases ask for an admissible n
@@ -79,12 +104,12 @@ def test_samplers_give_points_or_a_clear_error():
         assert bool(((points > 0) & (points < 1)).all())
         return True
 
-    check_mostly_valid(check, "samplers", 300)
+    check_mostly_valid(check, f"sampler {name}", 30)
 
 
-def test_integrands_give_finite_values_or_a_clear_error():
+@pytest.mark.parametrize("name", sb.integrands.names())
+def test_integrands_give_finite_values_or_a_clear_error(name):
     def check(data) -> bool:
-        name = data.draw(st.sampled_from(sb.integrands.names()))
         params = parameters_for(sb.integrands.registry, name, data.draw)
         dim = data.draw(st.integers(min_value=-1, max_value=6))
         try:
@@ -99,12 +124,12 @@ def test_integrands_give_finite_values_or_a_clear_error():
         assert bool(torch.isfinite(f(x)).all()), (name, params, dim)
         return True
 
-    check_mostly_valid(check, "integrands", 400)
+    check_mostly_valid(check, f"integrand {name}", 25)
 
 
-def test_warps_give_finite_weights_or_a_clear_error():
+@pytest.mark.parametrize("name", sb.warps.names())
+def test_warps_give_finite_weights_or_a_clear_error(name):
     def check(data) -> bool:
-        name = data.draw(st.sampled_from(sb.warps.names()))
         params = parameters_for(sb.warps.registry, name, data.draw)
         try:
             warp = sb.warps.get(name, **params)
@@ -118,4 +143,4 @@ def test_warps_give_finite_weights_or_a_clear_error():
         assert bool((warp.weight(u, x) >= 0).all())
         return True
 
-    check_mostly_valid(check, "warps", 200)
+    check_mostly_valid(check, f"warp {name}", 25)

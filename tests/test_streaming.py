@@ -216,14 +216,18 @@ def test_an_index_wise_layout_must_build_ranges():
 
 
 @pytest.mark.parametrize("device", ["cpu", torch.device("cpu")])
-def test_the_device_path_runs_on_the_cpu(device):
-    """Generators, draws, warps and sums follow ``device`` (here the CPU, through the same
-    code a CUDA device takes)."""
-    a = sb.run_trials(product_exp, "jittered", dim=2, n=256, trials=8, seed=0, device=device)
-    b = sb.run_trials(product_exp, "jittered", dim=2, n=256, trials=8, seed=0)
-    assert torch.equal(a.estimates, b.estimates)
-    points = sb.samplers.get("jittered").sample_range(256, 2, 0, 256, seed=0, device=device)
-    assert points.device.type == "cpu"
+@pytest.mark.parametrize("name", ["jittered", "sobol", "latin_hypercube"])
+def test_the_device_path_integrates_the_sets_it_draws(device, name):
+    """On the device asked for (here the CPU, by the code a CUDA device takes: generators,
+    draws, warps and sums follow ``device``), each estimate is the mean of f over the set
+    ``sample_range`` returns for that trial and device, to rounding; a device path drawing
+    other sets than the streams define would differ by about one standard deviation."""
+    n = _n(name, 2, 256)
+    res = sb.run_trials(product_exp, name, dim=2, n=n, trials=8, seed=0, device=device)
+    points = sb.samplers.get(name).sample_range(n, 2, 0, n, seed=0, trials=8, device=device)
+    assert points.device == torch.device(device) and res.estimates.device.type == "cpu"
+    means = product_exp(points).mean(1)
+    assert float((res.estimates - means).abs().max()) <= 64 * n * torch.finfo(torch.float64).eps
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
