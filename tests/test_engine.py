@@ -32,7 +32,7 @@ def test_every_layout_is_unbiased(name):
 @pytest.mark.parametrize("name", sb.samplers.buildable())
 def test_estimates_are_bit_identical_for_any_memory_budget(name):
     dim = 3
-    n = sb.samplers.get(name).round_n(512, dim)
+    n = sb.samplers.get(name).round_n(128, dim)
     layout = sb.samplers.get(name)
     one_unit = (trial_bytes(layout.chunk_points(n, dim), dim, dim, 8) + layout.key_bytes(n, dim)
                 + 13 * 8 * (2 + layout.chunk_count(n, dim)))

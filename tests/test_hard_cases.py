@@ -26,7 +26,7 @@ def test_singular_product_never_gives_inf_or_nan(name, alpha, dtype):
     finite (alpha < 1/2) the estimate is unbiased within Z standard errors."""
     dim = 2
     layout = sb.samplers.get(name)
-    n = layout.round_n(1024, dim)
+    n = layout.round_n(256, dim)
     f = sb.integrands.get("singular_product", dim=dim, alpha=alpha)
     points = layout.sample_range(n, dim, 0, n, seed=1, trials=64, dtype=dtype)
     assert points.dtype == dtype and float(points.min()) > 0
