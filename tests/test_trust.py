@@ -165,3 +165,34 @@ def test_a_biased_cell_fails_its_verdict_and_the_report_says_so(tmp_path):
     assert not verdicts["independent"].startswith("biased")
     report = (tmp_path / "out" / "report.md").read_text()
     assert "**Biased cells**" in report and "biased at n = 2, 4" in report
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_discrepancy_columns_describe_the_sets_the_estimates_used(tmp_path, dtype):
+    """The quality columns rebuilt each set from the trial's generator, while the engine
+    draws keys and chunks from their own streams: for Latin and multi-jittered layouts (and
+    float32 cells) the columns described other sets. Each column must be the mean squared
+    discrepancy of the engine's own sets, ``sample_range``'s (that these are the sets the
+    engine integrates, the battery's stream_consistency checks for every layout)."""
+    import yaml
+
+    from stratbench import quality
+    from stratbench.cli import main
+    from stratbench.experiment.cells import expand_cells
+    from stratbench.experiment.config import parse_config, read_yaml
+
+    config = tmp_path / "q.yaml"
+    config.write_text(yaml.safe_dump({
+        "name": "q", "seed": 7, "trials": 6, "dims": [2], "ns": [64], "dtype": dtype,
+        "quality": ["centered"], "integrands": [{"name": "product_exp"}],
+        "layouts": ["latin_hypercube", "multi_jittered", "padded"]}))
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 0
+    cells = pd.read_csv(tmp_path / "out" / "cells.csv")
+    experiment = parse_config(read_yaml(config))
+    for cell in expand_cells(experiment):
+        layout = sb.samplers.get(cell.layout.name, **cell.layout.params)
+        sets = layout.sample_range(64, 2, 0, 64, seed=cell.seed(experiment.seed), trials=6,
+                                   dtype=getattr(torch, dtype)).double()
+        expected = float(quality.squared(quality.discrepancy(sets, "centered"), "centered").mean())
+        row = cells[cells["layout_label"] == cell.layout.key].iloc[0]
+        assert row["discrepancy_centered"] == pytest.approx(expected, rel=1e-12)

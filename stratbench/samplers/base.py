@@ -261,8 +261,9 @@ class Sampler(ABC):
         generator : torch.Generator, optional
             The only source of randomness; a fresh, OS-seeded one if omitted.
         dtype : torch.dtype
-            float64 (default) or float32; index-wise layouts draw in that dtype (the two
-            sets of one generator differ), the others build float64 and round.
+            float64 (default) or float32; a layout that declares strata forms float32 sets
+            in float64 and rounds them into their cells (:meth:`check_dtype` refuses strata
+            too fine for float32), one that declares none draws in float32 itself.
         device : str or torch.device
             Where the returned tensor lives.
 
@@ -299,9 +300,9 @@ class Sampler(ABC):
 
         Set k depends only on ``generators[k]``; this is how the engine gives each trial its
         own stream. ``(n, dim)`` must already have passed :meth:`check`. An index-wise layout
-        draws its key words and then all n points from each generator, in ``dtype`` itself
-        (float32 and float64 sets of one generator differ); the others build float64 sets and
-        round them.
+        draws its key words and then all n points from each generator; float32 sets of a
+        layout that declares strata are its float64 sets rounded into their cells (see
+        :meth:`sample`).
         """
         generators = list(generators)
         strata, drawn = self._drawing(n, dim, dtype)
