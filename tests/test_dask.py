@@ -266,12 +266,12 @@ def _kill_a_worker(command: list[str], delay: float) -> tuple[subprocess.Complet
     return subprocess.CompletedProcess(command, proc.returncode, out), out
 
 
-@pytest.mark.parametrize("delay", [0.0, 3.0])
-def test_a_worker_killed_at_any_moment_start_up_included_does_not_end_the_run(tmp_path, delay):
+@pytest.mark.parametrize("delay", [0.0])
+def test_a_worker_killed_at_start_up_does_not_end_the_run(tmp_path, delay):
     """Killed while its nanny starts it (as soon as the process appears) the worker
     used to end the run with ``RuntimeError: Nanny failed to start``; the cluster is started
-    again and says so. Killed later, its shards run elsewhere. The numbers are those of an
-    in-process run either way."""
+    again and says so, and the numbers are those of an in-process run. (Killed later, its
+    shards run elsewhere: test_a_worker_killed_mid_shard_changes_nothing.)"""
     config = write(tmp_path / "c.yaml", KILLED)
     reference = tmp_path / "in_process"
     assert main(["run", str(config), "--out", str(reference)]) == 0

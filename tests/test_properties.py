@@ -60,13 +60,40 @@ def check_mostly_valid(check, what: str, examples: int) -> None:
 
 
 def parameters_for(registry, name, draw, required=None):
-    """Random values for a random subset of ``name``'s parameters; ``required``: strategies
-    of parameters every case draws (a path that must exist)."""
+    """Random values for a random subset of ``name``'s parameters (none in half the cases, so
+    that the defaults meet random sizes too); ``required``: strategies of parameters every
+    case draws (a path that must exist)."""
     required = required or {}
     accepted = [p for p in registry.parameters(name) if p != "dim" and p not in required]
-    chosen = draw(st.lists(st.sampled_from(accepted), unique=True)) if accepted else []
+    chosen = draw(st.lists(st.sampled_from(accepted), unique=True)) \
+        if accepted and draw(st.booleans()) else []
     return {**{key: draw(values) for key in chosen},
             **{key: draw(strategy) for key, strategy in required.items()}}
+
+
+def _dims_taken(build, dims) -> list[int]:
+    """The dims in which ``build(dim)`` succeeds with default parameters."""
+    taken = []
+    for dim in dims:
+        try:
+            build(dim)
+        except (StratbenchError, TypeError):
+            continue
+        taken.append(dim)
+    return taken
+
+
+def _sampler_dims(name: str) -> list[int]:
+    def build(dim):
+        sampler = sb.samplers.get(name)
+        sampler.check(sampler.round_n(16, dim), dim)
+    return _dims_taken(build, range(1, 8))
+
+
+#: per registered name, the dims its defaults accept (half the generated cases use one)
+SAMPLER_DIMS = {name: _sampler_dims(name) for name in sb.samplers.names()}
+INTEGRAND_DIMS = {name: _dims_taken(lambda d, name=name: sb.integrands.get(name, dim=d).exact,
+                                    range(1, 7)) for name in sb.integrands.names()}
 
 
 @pytest.fixture(scope="module")
@@ -91,10 +118,12 @@ def test_samplers_give_points_or_a_clear_error(name, point_files):
     def check(data) -> bool:
         params = parameters_for(sb.samplers.registry, name, data.draw, required)
         n = data.draw(st.integers(min_value=-2, max_value=300))
-        dim = data.draw(st.integers(min_value=-1, max_value=7))
-        admissible = data.draw(st.booleans())  # half the cases ask for an admissible n
+        admissible = data.draw(st.booleans())  # half the cases ask for an admissible n and dim
         try:
             sampler = sb.samplers.get(name, **params)
+            dims = SAMPLER_DIMS[name] or list(range(1, (sampler.max_dim or 7) + 1))
+            dim = data.draw(st.sampled_from(dims) if admissible
+                            else st.integers(min_value=-1, max_value=7))
             if admissible and dim >= 1 and n >= 1:
                 n = sampler.round_n(n, dim)
             points = sampler.sample(n, dim, trials=2, generator=torch.Generator().manual_seed(0))
@@ -111,7 +140,9 @@ def test_samplers_give_points_or_a_clear_error(name, point_files):
 def test_integrands_give_finite_values_or_a_clear_error(name):
     def check(data) -> bool:
         params = parameters_for(sb.integrands.registry, name, data.draw)
-        dim = data.draw(st.integers(min_value=-1, max_value=6))
+        supported = data.draw(st.booleans()) and INTEGRAND_DIMS[name]  # half: a dim it takes
+        dim = data.draw(st.sampled_from(INTEGRAND_DIMS[name]) if supported
+                        else st.integers(min_value=-1, max_value=6))
         try:
             f = sb.integrands.get(name, dim=dim, **params)
             exact = f.exact

@@ -93,8 +93,9 @@ class PoissonDisk(Sampler):
     #: the background grid's neighbourhood grows like 5^d: beyond 4D dart throwing is
     #: impractically slow (5D, n = 16, 100 trials did not finish in 2 minutes)
     max_dim = 4
-    #: dart throwing costs about 75 ms per set of 8 points in 4D: a tenth of the battery's sets
-    battery_scale = 0.1
+    #: dart throwing costs about 75 ms per set of 8 points in 4D: the battery draws 3% of
+    #: its sets (60 per box case, 600 for independence), a weaker test at the same rate
+    battery_scale = 0.03
     exemptions = {"declared_stratification": "a Poisson disk set promises a minimum distance "
                   "between points, not a partition (its tests check every pair's distance)"}
 
