@@ -38,8 +38,8 @@ LOG_FACTOR_VERDICT = "pre-asymptotic: log factor"
 BIASED_VERDICT = "biased: the mean misses the exact value"
 #: the rule that flags a biased cell, stated once (reports quote it)
 BIAS_RULE = (f"a cell whose mean misses the exact value by more than {Z:.2f} standard errors "
-             f"(a {FALSE_ALARM:.0e} two-sided false-alarm rate per cell) is biased: its group "
-             f"gets no slope verdict")
+             f"(a {FALSE_ALARM:.0e} two-sided false-alarm rate per cell), and by more than "
+             f"rounding, is biased: its group gets no slope verdict")
 #: the heavy-tailed-errors warning: its rule, stated once (reports quote it)
 HEAVY_ERRORS_RULE = (
     "a cell's error kurtosis m4/m2² (3 for a normal law) lies above what as many normal "
@@ -62,11 +62,23 @@ FIT_COLUMNS = [
 ]
 
 
+#: rounding allowance of a cell's mean, in units of its dtype's epsilon times sqrt(n) times
+#: the integral's size: sums of n rounded values err by about sqrt(n) roundings
+ROUNDING_UNITS = 16
+
+
 def biased_cells(group: pd.DataFrame) -> pd.DataFrame:
-    """The cells of ``group`` whose mean misses the exact value beyond :data:`BIAS_RULE`."""
+    """The cells of ``group`` whose mean misses the exact value beyond :data:`BIAS_RULE` and
+    beyond rounding (an estimator exact up to float64 rounding has a tiny standard error, so
+    its last-digit error would read as many standard errors)."""
     if "bias_z" not in group:
         return group.iloc[:0]
-    return group[group["bias_z"].abs() > Z]
+    eps = group["dtype"].map(lambda d: 1.2e-7 if str(d) == "float32" else 2.3e-16) \
+        if "dtype" in group else 2.3e-16
+    size = group["abs_exact"].where(group["abs_exact"].notna(), group["exact"].abs()) \
+        if "abs_exact" in group else group["exact"].abs()
+    rounding = ROUNDING_UNITS * eps * group["n"] ** 0.5 * size
+    return group[(group["bias_z"].abs() > Z) & (group["bias"].abs() > rounding)]
 
 
 def heavy_tail(group: pd.DataFrame) -> bool:
