@@ -49,7 +49,7 @@ def check_mostly_valid(check, what: str, examples: int) -> None:
     ``examples`` generated cases, then :func:`assert_enough_valid`."""
     outcomes = Counter()
 
-    @settings(max_examples=examples, deadline=None, derandomize=True,
+    @settings(max_examples=examples, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.too_slow])
     @given(data=st.data())
     def case(data):
@@ -83,15 +83,7 @@ def _dims_taken(build, dims) -> list[int]:
     return taken
 
 
-def _sampler_dims(name: str) -> list[int]:
-    def build(dim):
-        sampler = sb.samplers.get(name)
-        sampler.check(sampler.round_n(16, dim), dim)
-    return _dims_taken(build, range(1, 8))
-
-
-#: per registered name, the dims its defaults accept (half the generated cases use one)
-SAMPLER_DIMS = {name: _sampler_dims(name) for name in sb.samplers.names()}
+#: per registered integrand, the dims its defaults accept (half the generated cases use one)
 INTEGRAND_DIMS = {name: _dims_taken(lambda d, name=name: sb.integrands.get(name, dim=d).exact,
                                     range(1, 7)) for name in sb.integrands.names()}
 
@@ -113,7 +105,9 @@ def point_files(tmp_path_factory):
 
 @pytest.mark.parametrize("name", sb.samplers.names())
 def test_samplers_give_points_or_a_clear_error(name, point_files):
-    required = {"path": st.sampled_from(point_files)} if name == "from_file" else None
+    required = {"path": st.sampled_from(point_files),  # real files, and a valid or not
+                "randomize": st.sampled_from(["none", "shift", "digital_shift", "x"])} \
+        if name == "from_file" else None
 
     def check(data) -> bool:
         params = parameters_for(sb.samplers.registry, name, data.draw, required)
@@ -121,8 +115,8 @@ def test_samplers_give_points_or_a_clear_error(name, point_files):
         admissible = data.draw(st.booleans())  # half the cases ask for an admissible n and dim
         try:
             sampler = sb.samplers.get(name, **params)
-            dims = SAMPLER_DIMS[name] or list(range(1, (sampler.max_dim or 7) + 1))
-            dim = data.draw(st.sampled_from(dims) if admissible
+            dims = _dims_taken(lambda d: sampler.check(sampler.round_n(16, d), d), range(1, 8))
+            dim = data.draw(st.sampled_from(dims) if admissible and dims
                             else st.integers(min_value=-1, max_value=7))
             if admissible and dim >= 1 and n >= 1:
                 n = sampler.round_n(n, dim)
@@ -155,7 +149,7 @@ def test_integrands_give_finite_values_or_a_clear_error(name):
         assert bool(torch.isfinite(f(x)).all()), (name, params, dim)
         return True
 
-    check_mostly_valid(check, f"integrand {name}", 25)
+    check_mostly_valid(check, f"integrand {name}", 40)
 
 
 @pytest.mark.parametrize("name", sb.warps.names())
