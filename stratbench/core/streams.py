@@ -1,11 +1,10 @@
 """Per-trial random streams: trial t of seed s always draws from the same generator state.
 
 A CPU ``torch.Generator`` is a Mersenne Twister whose ``manual_seed`` keeps only the low 32
-bits of its seed, so 63-bit trial seeds seeded that way collide by the birthday bound (about
-one pair in 10^4 trials of 10^4; 14 pairs of identical estimates in one run of 300 000). Every
-stream here instead sets the generator's whole 19 937-bit state from its 64-bit seed (624
-words of a splitmix64 sequence, as the generator's authors recommend for seeding from a
-short key), so two streams coincide only if their 64-bit seeds do. CUDA generators (Philox)
+bits of its seed, so 63-bit trial seeds seeded that way collide by the birthday bound (14
+pairs of identical estimates in one run of 300 000 trials). Every stream here instead sets
+the generator's whole 19 937-bit state from its 64-bit seed (624 words of a splitmix64
+sequence), so two streams coincide only if their 64-bit seeds do. CUDA generators (Philox)
 take the 64-bit seed whole.
 """
 
@@ -19,18 +18,22 @@ import torch
 _MASK64 = (1 << 64) - 1
 
 
+#: splitmix64's increment (the golden ratio) and its two multipliers (Steele, Lea and Flood 2014)
+GOLDEN64, MIX1, MIX2 = 0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB
+
+
 def splitmix64(value: int) -> int:
     """One round of the splitmix64 finaliser (Steele, Lea and Flood 2014): a 64-bit mixer."""
-    z = (value + 0x9E3779B97F4A7C15) & _MASK64
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    z = (value + GOLDEN64) & _MASK64
+    z = ((z ^ (z >> 30)) * MIX1) & _MASK64
+    z = ((z ^ (z >> 27)) * MIX2) & _MASK64
     return z ^ (z >> 31)
 
 
 #: the splitmix64 sequence's offsets: (i + 1) * the golden-ratio increment, i < 312
-_OFFSETS = np.arange(1, 313, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15)
+_OFFSETS = np.arange(1, 313, dtype=np.uint64) * np.uint64(GOLDEN64)
 _S30, _S27, _S31, _S32 = (np.uint64(k) for k in (30, 27, 31, 32))
-_M1, _M2, _LOW = (np.uint64(k) for k in (0xBF58476D1CE4E5B9, 0x94D049BB133111EB, 0xFFFFFFFF))
+_M1, _M2, _LOW = (np.uint64(k) for k in (MIX1, MIX2, 0xFFFFFFFF))
 #: bytes of a CPU generator's state: 8 (initial seed), 4 + 4 (left, seeded), 8 (next),
 #: 624 x 8 (the twister's words), then the cached normal samples (left empty)
 _STATE_WORDS = 632
