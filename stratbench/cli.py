@@ -2,7 +2,8 @@
 
 Subcommands: ``run CONFIG [--out DIR] [--force | --resume] [--workers N | --scheduler ADDRESS]
 [--quiet]``, ``validate CONFIG``, ``list``,
-``report DIR``, ``points LAYOUT --out FILE`` and ``bench`` (:mod:`stratbench.bench`). Exit status 0 on success, 2 for a bad config or bad arguments (the message
+``report DIR``, ``points LAYOUT --out FILE``, ``site [RESULTS_DIR ...] --out DIR``
+(:mod:`stratbench.site`), ``regenerate`` and ``bench`` (:mod:`stratbench.bench`). Exit status 0 on success, 2 for a bad config or bad arguments (the message
 names the key), 1 for a failure while running, 130 when interrupted (Ctrl-C; finished cells
 are kept, ``--resume`` completes the run).
 
@@ -230,6 +231,16 @@ def _regenerate():
 
     return regenerate
 
+
+def _site():
+    from .site import command
+
+    return command
+
+
+SUBCOMMANDS["site"] = (
+    "write a static HTML site of results folders (works offline, from file://)",
+    lambda parser: _site().add_arguments(parser), lambda args: _site().run(args))
 
 SUBCOMMANDS["regenerate"] = (
     "run every committed result again from a clean, committed tree",

@@ -2,7 +2,8 @@
 
 Each experiment folder ``results/<name>/`` (a ``cells.csv`` beside it) is the run of
 ``configs/<name>.yaml``; ``results/bench/`` is ``stratbench bench``; ``results/selfcheck/``
-is :mod:`stratbench.selfcheck`. Each runs in a fresh process, one after another, from the
+is :mod:`stratbench.selfcheck`; ``results/site/`` is ``stratbench site``, the static site of
+all of them, rebuilt last whatever else ran. Each runs in a fresh process, one after another, from the
 checkout's root, and records the commit it ran on (a tree with changes outside ``results/``
 is refused first, so that every manifest names a commit that holds the code that made it).
 """
@@ -23,7 +24,12 @@ SPECIAL = {
     "bench": ["-m", "stratbench", "bench", "--config", "configs/bench.yaml", "--out",
               "results/bench", "--quiet"],
     "selfcheck": ["-m", "stratbench.selfcheck", "results/selfcheck/report.md"],
+    "site": ["-m", "stratbench", "site", "results", "--out", "results/site"],
 }
+#: the result that is made from the others, so it comes last in every regeneration
+LAST = "site"
+#: the folder of ``results/`` that ``stratbench run`` writes to by default and git ignores
+UNTRACKED = "local"
 
 
 class RegenerateError(StratbenchValueError):
@@ -75,7 +81,8 @@ def commands(root: Path, only: list[str] | None = None, bench: bool = True) -> d
     dict of str to list of str
         Result name -> the command's arguments after the Python executable, in name order
         (or the order of ``only``): ``stratbench run configs/<name>.yaml --out
-        results/<name> --force --quiet`` for an experiment, :data:`SPECIAL`'s for the others.
+        results/<name> --force --quiet`` for an experiment, :data:`SPECIAL`'s for the others;
+        the site (:data:`LAST`) always comes last, so that it shows what the others wrote.
 
     Raises
     ------
@@ -83,8 +90,9 @@ def commands(root: Path, only: list[str] | None = None, bench: bool = True) -> d
         If a name of ``only`` is no folder of ``results/``, or an experiment folder has no
         ``configs/<name>.yaml``.
     """
-    names = sorted(p.name for p in (root / "results").iterdir() if p.is_dir())
-    wanted = names if not only else list(only)
+    names = sorted({p.name for p in (root / "results").iterdir() if p.is_dir()} - {UNTRACKED}
+                   | {LAST})
+    wanted = [name for name in (names if not only else list(only)) if name != LAST] + [LAST]
     unknown = [name for name in wanted if name not in names]
     if unknown:
         raise RegenerateError(f"no committed results named {', '.join(unknown)}; there are "

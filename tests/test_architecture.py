@@ -19,6 +19,7 @@ LAYERS = [
     ("stratbench.analysis", "stratbench.quality"),
     ("stratbench.experiment",),
     ("stratbench.report",),
+    ("stratbench.site",),
     ("stratbench.pipeline",),
     ("stratbench.bench",),
     ("stratbench.conformance", "stratbench.testing", "stratbench.selfcheck"),
