@@ -1,4 +1,4 @@
-"""The project's own convergence checks: every row of the theory table (the README's, from `stratbench list --theory`), measured.
+"""The project's own convergence checks: every row of the theory table (docs/theory.md's, from `stratbench list --theory`), measured.
 
 Each :class:`SlopeCase` is one sweep and one fit; the test suite asserts them (at a 1e-4
 false-alarm rate each) and ``python -m stratbench.selfcheck [OUT.md]`` prints the table of

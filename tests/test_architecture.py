@@ -138,10 +138,11 @@ def test_every_folder_has_a_stage():
             "stratbench.experiment", "stratbench.report"} <= folders
 
 
-def test_the_readme_lists_the_layers_in_order():
-    """The README's package table names every layer's modules, in the order of LAYERS."""
-    readme = (PACKAGE.parent / "README.md").read_text(encoding="utf-8")
-    section = readme.split("## The package, layer by layer", 1)[1].split("\n## ", 1)[0]
+def test_the_docs_list_the_layers_in_order():
+    """The docs' package table (docs/architecture.md) names every layer's modules, in the
+    order of LAYERS."""
+    page = (PACKAGE.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    section = page.split("# The package, layer by layer", 1)[1].split("\n## ", 1)[0]
     rows = [line.split("|")[1:3] for line in section.splitlines()
             if line.startswith("| ") and line.split("|")[1].strip().isdigit()]
     listed = {}

@@ -15,10 +15,10 @@ from stratbench.analysis.theory_doc import with_theory_table
 from stratbench.core.errors import UnknownNameError
 
 ROOT = Path(__file__).resolve().parents[1]
-REGENERATE = "python -m stratbench.analysis.theory_doc README.md"
+REGENERATE = "python -m stratbench.analysis.theory_doc docs/theory.md"
 
 
-@pytest.mark.parametrize("document", ["README.md"])
+@pytest.mark.parametrize("document", ["docs/theory.md"])
 def test_documents_show_the_table_the_layouts_declare(document):
     text = (ROOT / document).read_text(encoding="utf-8")
     assert with_theory_table(text) == text, f"{document} is out of date: run {REGENERATE}"
@@ -62,10 +62,10 @@ def test_halving_factor_of_falling_variance():
     assert sb.halving_factor(-1.0) == pytest.approx(2.0)
 
 
-def test_the_readme_layout_example_runs_and_passes_the_suite():
-    """The README's "Writing your own layout" example, run as a user would paste it."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("### Writing your own layout"):]
+def test_the_docs_layout_example_runs_and_passes_the_suite():
+    """The "Writing your own layout" example of docs/layouts.md, run as a user would paste it."""
+    text = (ROOT / "docs" / "layouts.md").read_text(encoding="utf-8")
+    section = text[text.index("## Writing your own layout"):]
     code = section[section.index("```python") + len("```python"):section.index("```\n", section.index("```python") + 9)]
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr

@@ -1,6 +1,6 @@
-"""Keep the generated theory table inside markdown documents (the README).
+"""Keep the generated theory table inside markdown documents (the docs' theory page).
 
-``python -m stratbench.analysis.theory_doc README.md`` rewrites the block
+``python -m stratbench.analysis.theory_doc docs/theory.md`` rewrites the block
 between the theory-table markers of each file with the table the layouts declare.
 """
 

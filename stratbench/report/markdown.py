@@ -29,7 +29,7 @@ from .point_quality import quality_section
 MITCHELL_HALVING = {1: 1.26, 2: 1.41, 3: 1.52, 4: 1.59, 5: 1.64, 6: 1.68}
 PLAIN_MC_HALVING = 2.00
 #: where the expected slopes are documented, relative to the repository's root
-THEORY_DOC = "README.md"
+THEORY_DOC = "docs/theory.md"
 #: marks a verdict whose errors are heavy-tailed
 HEAVY_MARK = "⚠"
 
