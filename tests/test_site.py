@@ -100,6 +100,18 @@ def test_regenerate_rebuilds_the_site_last():
                                                                "results/site"]
 
 
+def test_the_committed_site_shows_the_committed_results(tmp_path):
+    """``results/site/`` is what ``stratbench site results --out results/site`` writes now."""
+    committed = RESULTS / "site"
+    build_site([RESULTS], tmp_path / "site")
+    files = lambda root: sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file())
+    rebuild = "rebuild it: stratbench regenerate site (or stratbench site results --out results/site)"
+    assert files(committed) == files(tmp_path / "site"), rebuild
+    stale = [name for name in files(committed)
+             if (committed / name).read_bytes() != (tmp_path / "site" / name).read_bytes()]
+    assert not stale, f"{rebuild}; stale: {stale[:10]}"
+
+
 # --- the site in a browser -------------------------------------------------------------------
 
 def _browser():
