@@ -54,7 +54,11 @@ def test_every_text_is_escaped(tmp_path):
     """A description and a label holding markup are shown as text, never as markup."""
     _write_folder(tmp_path / "in" / "tricky", "<script>alert(1)</script> & more",
                   '<img src=x onerror="alert(2)">')
+    (tmp_path / "in" / "tricky" / "plots").mkdir()
+    (tmp_path / "in" / "tricky" / "plots" / 'variance_a b#"1.png').write_bytes(b"png")
     pages = build_site([tmp_path / "in"], tmp_path / "site")
+    assert (tmp_path / "site" / "tricky" / "plots" / 'variance_a b#"1.png').is_file()
+    assert 'src="plots/variance_a%20b%23%221.png"' in pages[1].read_text(encoding="utf-8")
     for page in pages:
         html = page.read_text(encoding="utf-8")
         assert "<script>alert" not in html and "<img src=x" not in html, page
