@@ -2,8 +2,9 @@
 
 from . import integrands, quality, samplers, warps  # noqa: F401  (public modules)
 from .core import numerics  # noqa: F401  (public module)
-from .analysis import (ConvergenceFit, expected_slope, fit_convergence, fit_power_law,
-                       halving_factor, sweep, verdict)
+from .analysis import (ConvergenceFit, CoverageResult, IntegrationResult, coverage,
+                       expected_slope, fit_convergence, fit_power_law, halving_factor,
+                       integrate, sweep, verdict)
 from .engine.trials import TrialResult, run_trials
 from .core.errors import (ConfigError, InadmissibleSampleCount, NonFiniteValueError, StratbenchError,
                      StratbenchTypeError, StratbenchValueError, UnknownNameError)
@@ -17,4 +18,5 @@ __all__ = ["samplers", "integrands", "warps", "quality", "run_trials", "TrialRes
            "halving_factor", "verdict", "StratbenchError",
            "StratbenchTypeError", "StratbenchValueError", "UnknownNameError",
            "InadmissibleSampleCount", "NonFiniteValueError", "ConfigError", "__version__",
-           "run_experiment", "load_config"]
+           "run_experiment", "load_config", "coverage", "CoverageResult", "integrate",
+           "IntegrationResult"]

@@ -12,13 +12,14 @@ from ..analysis.sweep import COLUMNS, summarise
 from ..core.errors import StratbenchValueError
 from .cells import Cell, CellObjects
 from .config import Experiment
+from .coverage_columns import INTERVAL_COLUMNS, coverage_columns, interval_columns
 from .discrepancy_columns import cell_discrepancies
 from .shards import ShardResult, run_shard, shards_of
 
 #: columns the experiment adds to :data:`stratbench.analysis.COLUMNS`
 LABEL_COLUMNS = ["cell", "integrand_label", "layout_label", "warp_label", "additive",
                  "expected_slope", "log_power"]
-CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:]
+CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:] + INTERVAL_COLUMNS
 
 
 def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResult],
@@ -27,8 +28,10 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
 
     The shards' estimates are joined in trial order and summarised
     (:func:`stratbench.analysis.sweep.summarise`); the row adds the integrand's tail index,
-    the labels, the layout's expected slope and log power, and the discrepancy columns the
-    config's ``quality`` asks for.
+    the labels, the layout's expected slope and log power, the Student-t interval of the mean
+    at the config's ``confidence`` (:mod:`~stratbench.experiment.coverage_columns`), the
+    coverage columns its ``coverage`` asks for, and the discrepancy columns of its
+    ``quality``.
 
     Parameters
     ----------
@@ -45,7 +48,8 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
     Returns
     -------
     dict
-        The row: the columns :data:`CELL_COLUMNS`, then the discrepancy columns of
+        The row: the columns :data:`CELL_COLUMNS`, then the coverage columns (if any), then
+        the discrepancy columns of
         :func:`~stratbench.experiment.discrepancy_columns.cell_discrepancies` (if any);
         ``seconds`` is the shards' summed time.
 
@@ -76,6 +80,9 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
                warp_label=cell.warp.key, additive=additive,
                expected_slope=sampler.theory(f.smoothness, cell.dim, additive),
                log_power=sampler.log_power(f.smoothness, cell.dim, additive))
+    row.update(interval_columns(estimates, row, experiment.confidence))
+    row.update(coverage_columns(estimates, f.exact, experiment.coverage,
+                                cell.seed(experiment.seed)))
     row.update(cell_discrepancies(sampler, cell.n, cell.dim, experiment.trials,
                                   cell.seed(experiment.seed), experiment.quality,
                                   experiment.dtype))

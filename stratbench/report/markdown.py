@@ -20,6 +20,7 @@ from ..core.stats import SLOPE_CONFIDENCE
 from ..core.files import atomic_write_text, write_table
 from ..experiment.store import (FITS_CSV, PLOTS_DIR, REPORT, ResultDir, incomplete_note,
                                 read_pixels)
+from .error_bars import coverage_section
 from .formatting import frame_table
 from .point_quality import quality_section
 
@@ -370,9 +371,10 @@ def render_markdown(manifest: dict, cells: pd.DataFrame, fits: pd.DataFrame,
 def write_report(root: str | Path, fits: pd.DataFrame | None = None) -> Path:
     """Recompute fits.csv, report.md and the plots of a result directory.
 
-    Nothing is sampled: everything comes from the stored tables. The point-set quality
-    section (:func:`~stratbench.report.point_quality.quality_section`) is appended when the
-    cells carry discrepancies.
+    Nothing is sampled: everything comes from the stored tables. The error-bar section
+    (:func:`~stratbench.report.error_bars.coverage_section`) is appended when the cells carry
+    intervals, and the point-set quality section
+    (:func:`~stratbench.report.point_quality.quality_section`) when they carry discrepancies.
 
     Parameters
     ----------
@@ -408,6 +410,7 @@ def write_report(root: str | Path, fits: pd.DataFrame | None = None) -> Path:
     made, note = _plots.write_plots(store.path(PLOTS_DIR), cells, fits, pixels)
     relative = [f"{PLOTS_DIR}/{Path(p).name}" for p in made]
     text = render_markdown(manifest, cells, fits, pixels, relative, note)
+    text += coverage_section(store.root, cells)
     text += quality_section(store.root, cells, fits)
     atomic_write_text(store.path(REPORT), text)
     return store.path(REPORT)

@@ -231,6 +231,33 @@ class Entry(_Strict):
 
 
 
+#: a two-sided confidence level, in the open interval (0, 1)
+Level = Annotated[float, Strict(), Field(gt=0, lt=1)]
+#: replicates per interval: at least 2 (an interval needs a spread)
+Replicates = Annotated[int, BeforeValidator(_integral), Strict(), Field(ge=2)]
+
+
+class CoverageSpec(_Strict):
+    """How a config measures the coverage of replicate intervals (the ``coverage`` key).
+
+    Each cell's trials are cut into blocks of R consecutive trials, for every R listed; each
+    block's interval is scored against the exact value.
+
+    Attributes
+    ----------
+    replicates : tuple of int
+        The R to measure (each >= 2 and at most the config's ``trials``), e.g. ``[5, 10, 30]``.
+    level : float
+        Two-sided level of each interval, in (0, 1) (default 0.95).
+    interval : {"t", "bootstrap_t"}
+        Student's t (the default) or the bootstrap-t.
+    """
+
+    replicates: Annotated[tuple[Replicates, ...], Field(min_length=1), AfterValidator(_unique)]
+    level: Level = 0.95
+    interval: Literal["t", "bootstrap_t"] = "t"
+
+
 class IntegrandEntry(Entry):
     """An integrand entry; ``dims`` and ``warps`` override the experiment's for this one.
 
@@ -285,6 +312,11 @@ class Experiment(_Strict):
         Torch threads of the run (None: torch's default).
     quality : tuple of str
         Discrepancy kinds whose per-cell mean squared values join ``cells.csv``.
+    confidence : float
+        Two-sided level of each cell's Student-t interval of its mean (``ci_low``,
+        ``ci_high``), in (0, 1); default 0.95.
+    coverage : CoverageSpec or None
+        The replicate counts whose interval coverage joins ``cells.csv`` (None: not measured).
     """
 
     name: Name
@@ -304,6 +336,10 @@ class Experiment(_Strict):
     threads: Count | None = None
     #: discrepancy kinds whose per-cell mean squared values join cells.csv
     quality: Annotated[tuple[QualityKind, ...], AfterValidator(_unique)] = ()
+    #: two-sided level of each cell's interval of its mean
+    confidence: Level = 0.95
+    #: replicate intervals whose coverage each cell measures
+    coverage: CoverageSpec | None = None
 
     def dims_of(self, integrand: IntegrandEntry) -> tuple[int, ...]:
         """Give the dimensions an integrand runs in.

@@ -14,7 +14,8 @@ from ...core.errors import ConfigError
 from ...core.plugins import PluginError, load_plugin
 from .checks import Parts, check_parts
 from .paths import Problem, from_pydantic, key_path
-from .schema import DEFAULT_WARP, UNION_TAGS, Count, Entry, Experiment, IntegrandEntry, NRange
+from .schema import (DEFAULT_WARP, UNION_TAGS, Count, CoverageSpec, Entry, Experiment,
+                     IntegrandEntry, NRange)
 
 #: loc elements that are not config keys
 _SKIP = UNION_TAGS | {"params"}
@@ -22,7 +23,8 @@ _SKIP = UNION_TAGS | {"params"}
 
 def _keys_at(loc: list) -> list[str]:
     """Valid keys of the mapping at ``loc`` (top level, or an ns range)."""
-    model = NRange if list(loc[:1]) == ["ns"] else Experiment
+    head = list(loc[:1])
+    model = NRange if head == ["ns"] else CoverageSpec if head == ["coverage"] else Experiment
     return list(model.model_fields)
 
 
@@ -102,6 +104,16 @@ def _load_plugins(specs: Any) -> list[Problem]:
     return problems
 
 
+def _coverage_problems(full: Experiment | None) -> list[Problem]:
+    """Each coverage R must fit the trials of a cell (one whole block at least)."""
+    if full is None or full.coverage is None:
+        return []
+    return [(key_path("coverage.replicates", i),
+             f"{r} replicates per interval exceed the {full.trials} trials of a cell; list R "
+             f"<= trials (blocks per cell = trials // R)")
+            for i, r in enumerate(full.coverage.replicates) if r > full.trials]
+
+
 def parse_config(raw: Any) -> Experiment:
     """Validate config data in full and build the Experiment.
 
@@ -138,6 +150,7 @@ def parse_config(raw: Any) -> Experiment:
     except ValidationError as exc:
         problems += from_pydantic(exc.errors(), _SKIP, _keys_at)
     problems += [p for p in check_parts(_parts(raw, full)) if p not in problems]
+    problems += _coverage_problems(full)
     if problems:
         raise ConfigError(_in_config_order(problems, raw))
     return full
