@@ -121,6 +121,16 @@ families:                # layouts with costs of their own (run as the "families
   poisson_repeats: 3
   acceptance_ns: [64, 256, 1024, 4096]   # candidates thrown per accepted point against n
 
+tolerance:               # stratbench.integrate: cost to reach each tolerance, and the stopping rule's coverage
+  integrands: [genz_gaussian, ball]   # shipped smooth and discontinuous (indicator of a ball, r = 0.45) cases
+  dim: 2
+  layouts: [independent, jittered, latin_hypercube, sobol, halton, lattice, pmj02]
+  tolerances: [1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6]   # absolute half-widths
+  replicates: 10         # R per stage (Student-t interval, R - 1 degrees of freedom)
+  level: 0.95
+  runs: 40               # independent runs per layout and integrand (the coverage of their final intervals)
+  max_n: 65536           # points per replicate at most: a run that needs more stops unconverged
+
 cluster:                 # Dask scaling; run only when named: --parts cluster (needs the dask extra)
   trials: 384            # per cell of the CPU-bound config: 8 cells of dim 2, n = 65536, ~2 s each
   repeats: 7             # interleaved runs on 1 and on 2 workers

@@ -1,6 +1,6 @@
-"""pytest assertions for a user's own samplers and integrands: convergence slopes, and the
-conformance suite every layout passes (:func:`check_sampler`, as scikit-learn ships
-``check_estimator``).
+"""pytest assertions for a user's own samplers and integrands: convergence slopes, the
+coverage of replicate error bars (:func:`assert_coverage`), and the conformance suite every
+layout passes (:func:`check_sampler`, as scikit-learn ships ``check_estimator``).
 
 >>> from stratbench.testing import assert_convergence
 >>> fit = assert_convergence(lambda x: x.exp().prod(-1), "jittered", dim=2,
@@ -13,12 +13,15 @@ import pandas as pd
 import torch
 
 from .analysis import ConvergenceFit, expected_slope, fit_convergence, sweep, verdict
+from .analysis.coverage import COVERAGE_RULE, CoverageResult, coverage, coverage_limit
+from .analysis.intervals import check_level
 from .core.errors import StratbenchValueError
 from .conformance import CHECKS, ConformanceError, ConformanceReport, check_sampler
 from .engine.trials import resolve_cell
 
 __all__ = ["assert_convergence", "assert_slope_below", "measure_convergence", "check_sampler",
-           "CHECKS", "ConformanceError", "ConformanceReport", "ConvergenceAssertionError"]
+           "CHECKS", "ConformanceError", "ConformanceReport", "ConvergenceAssertionError",
+           "assert_coverage", "CoverageAssertionError"]
 
 from .core.stats import SLOPE_CONFIDENCE as DEFAULT_CONFIDENCE  # noqa: E402
 
@@ -249,3 +252,107 @@ def assert_slope_below(
         return fit
     message = _describe(label, fit, bound, table).replace("expected", "required below")
     raise ConvergenceAssertionError(message, fit, table)
+
+
+class CoverageAssertionError(AssertionError):
+    """Replicate intervals that hold the exact value less often than required.
+
+    Parameters
+    ----------
+    message : str
+        The layout, n, R, the measured coverage ± its standard error, and the limit.
+    result : CoverageResult
+        The measurement that failed.
+    """
+
+    def __init__(self, message: str, result: CoverageResult):
+        super().__init__(message)
+        self.result = result
+
+
+def assert_coverage(
+    integrand,
+    sampler,
+    *,
+    dim: int,
+    n: int,
+    replicates: int = 10,
+    repeats: int = 1000,
+    level: float = 0.95,
+    at_least: float = 0.93,
+    seed: int = 0,
+    warp=None,
+    interval: str = "t",
+    exact: float | None = None,
+    dtype: torch.dtype = torch.float64,
+) -> CoverageResult:
+    """Fail unless R-replicate intervals of a layout cover the exact value often enough.
+
+    ``repeats`` intervals are measured (:func:`stratbench.coverage`); the assertion is the
+    one-sided binomial test of "true coverage >= at_least": it fails when the measured
+    coverage lies below ``at_least - z sqrt(at_least (1 - at_least) / repeats)``, with z for
+    a one-sided false-alarm rate of
+    :data:`~stratbench.analysis.coverage.COVERAGE_FALSE_ALARM` (1e-5) when the true coverage
+    is exactly ``at_least`` (less when it is higher). So a layout whose intervals truly cover
+    ``at_least`` or more fails once in 10^5 runs at most; one that covers less is caught
+    once ``repeats`` is large enough to resolve the gap.
+
+    Parameters
+    ----------
+    integrand : str, Integrand or callable
+        As for :func:`stratbench.run_trials` (a callable needs ``exact``).
+    sampler : str or Sampler
+        A registered layout or the user's own :class:`stratbench.samplers.Sampler` subclass.
+    dim : int
+        Dimension of the cube.
+    n : int
+        Points per replicate (admissible for the layout).
+    replicates : int, default 10
+        R, replicates per interval.
+    repeats : int, default 1000
+        Independent intervals measured.
+    level : float, default 0.95
+        Two-sided level of each interval.
+    at_least : float, default 0.93
+        The coverage required, in (0, 1).
+    seed : int, default 0
+        Seed of the trials.
+    warp : str or Warp, optional
+        Importance-sampling warp (default: none, the identity).
+    interval : {"t", "bootstrap_t"}
+        The interval measured.
+    exact : float, optional
+        The exact integral (default: the integrand's).
+    dtype : torch.dtype, default torch.float64
+        float64 or float32 points.
+
+    Returns
+    -------
+    CoverageResult
+        The measurement, when the assertion holds.
+
+    Raises
+    ------
+    CoverageAssertionError
+        Naming the layout, n, R, the measured coverage ± its standard error and the limit.
+
+    Examples
+    --------
+    >>> from stratbench.testing import assert_coverage
+    >>> ci = assert_coverage("genz_gaussian", "jittered", dim=2, n=64, replicates=10,
+    ...                      repeats=200, at_least=0.9)
+    """
+    at_least = check_level(at_least, "at_least", "assert_coverage")
+    result = coverage(integrand, sampler, dim=dim, n=n, replicates=replicates, repeats=repeats,
+                      level=level, seed=seed, warp=warp, interval=interval, exact=exact,
+                      dtype=dtype)
+    limit = coverage_limit(at_least, result.repeats)
+    if result.coverage >= limit:
+        return result
+    raise CoverageAssertionError(
+        f"{result.sampler} on {result.integrand} (dim {result.dim}, warp {result.warp}), n "
+        f"{result.n}, R {result.replicates}: {100 * result.level:g}% {result.interval} "
+        f"intervals covered the exact value {result.exact:.10g} in {result.covered} of "
+        f"{result.repeats} repeats, coverage {result.coverage:.4f} ± {result.stderr:.4f}; "
+        f"required at least {at_least:g} (fails below {limit:.4f}: {COVERAGE_RULE}); mean "
+        f"half-width {result.half_width:.3g}", result)

@@ -250,6 +250,20 @@ def test_by_dim_ratio_needs_times_that_grow_and_survives_far_extrapolation():
 
 # --- report and files ---------------------------------------------------------------------
 
+def test_tolerance_table_costs_rise_as_the_tolerance_tightens(bench_dir, quick):
+    table = _stored(bench_dir, "tolerance.csv")
+    cfg = quick.tolerance
+    assert len(table) == len(cfg.integrands) * len(cfg.layouts) * len(cfg.tolerances)
+    assert ((0 <= table["reached"]) & (table["reached"] <= cfg.runs)).all()
+    reached = table[table["reached"] > 0]
+    assert ((reached["covered"] <= reached["reached"]) & (reached["n"] <= cfg.max_n)).all()
+    for _, rows in table.groupby(["integrand", "layout"]):
+        rows = rows.sort_values("abs_tol", ascending=False)
+        # a run meets a looser tolerance no later than a tighter one
+        assert list(rows["reached"]) == sorted(rows["reached"], reverse=True)
+    assert "## Integration to a tolerance" in (bench_dir / "report.md").read_text()
+
+
 def test_report_and_manifest(bench_dir):
     text = (bench_dir / "report.md").read_text()
     for heading in ("## Targets", "## Engine throughput", "## Cost growth",
@@ -260,7 +274,7 @@ def test_report_and_manifest(bench_dir):
     for key in ("torch", "numpy", "scipy", "torch_threads", "machine", "date", "config"):
         assert manifest[key] is not None
     assert set(manifest["parts"]) == {"throughput", "point_cost", "growth", "precision",
-                                      "efficiency", "discrepancy", "families"}
+                                      "efficiency", "discrepancy", "families", "tolerance"}
     stored, limits = load(bench_dir), manifest["config"]["targets"]
     checks = [c for part in PARTS.values() if part.targets for c in part.targets(stored, limits)]
     assert checks and all(c.passed in (True, False, None) for c in checks)

@@ -53,7 +53,7 @@ def coverage_limit(at_least: float, intervals: int) -> float:
     Examples
     --------
     >>> round(coverage_limit(0.95, 1000), 4)
-    0.9207
+    0.9206
     """
     return at_least - COVERAGE_Z * math.sqrt(at_least * (1.0 - at_least) / intervals)
 
@@ -147,7 +147,7 @@ def block_coverage(estimates: torch.Tensor, exact: float, replicates: int, level
 
     Examples
     --------
-    >>> scored = block_coverage(torch.tensor([0.9, 1.1, 1.2, 1.4]), 1.0, 2, 0.95)
+    >>> scored = block_coverage(torch.tensor([0.99, 1.01, 1.99, 2.01]), 1.0, 2, 0.95)
     >>> scored.blocks, scored.covered
     (2, 1)
     """

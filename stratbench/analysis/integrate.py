@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch
 
@@ -44,14 +44,15 @@ class IntegrationStep:
     evaluations : int
         Integrand evaluations of the run so far, this stage included.
     seconds : float
-        Wall time of the run so far, this stage included.
+        Wall time of the run so far, this stage included (not compared: equal stages of two
+        runs take different times).
     """
 
     n: int
     estimate: float
     half_width: float
     evaluations: int
-    seconds: float
+    seconds: float = field(compare=False)
 
 
 @dataclass(frozen=True)

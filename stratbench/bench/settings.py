@@ -24,7 +24,7 @@ from ..experiment.config.schema import Count, Seed, Trials
 SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
 PARTS = ("memory", "streaming", "throughput", "point_cost", "growth", "precision",
-         "efficiency", "discrepancy", "families", "cluster")
+         "efficiency", "discrepancy", "families", "tolerance", "cluster")
 #: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells
 NAMED_ONLY = ("cluster",)
 #: layouts that "all" leaves out: their cost is an acceptance loop, far from the engine's
@@ -112,6 +112,10 @@ SECTIONS = {
         poisson_n=Count, poisson_dim=Annotated[Count, Field(le=4)],
         poisson_radius=Annotated[float, Field(gt=0, le=1)], poisson_sets=Count,
         poisson_repeats=Count, acceptance_ns=list[Count]),
+    "tolerance": dict(
+        integrands=Annotated[list[str], Field(min_length=1)], dim=Count, layouts=Layouts,
+        tolerances=Annotated[list[Positive], Field(min_length=1)], replicates=Trials,
+        level=Annotated[float, Field(gt=0, lt=1)], runs=Count, max_n=Count),
     "cluster": dict(trials=Trials, repeats=Count, cells=str),
     "targets": dict(
         layout_vs_independent=Annotated[dict[str, float],
@@ -206,6 +210,7 @@ QUICK = {
     "discrepancy": {"n": 128, "trials": 2, "repeats": 1, "warmup": 0},
     "families": {"cbc_log2_n": 8, "cbc_dims": 4, "cbc_repeats": 1, "poisson_n": 64,
                  "poisson_sets": 2, "poisson_repeats": 1, "acceptance_ns": [16, 64]},
+    "tolerance": {"tolerances": [1e-2, 1e-3], "runs": 2, "max_n": 1024},
     "cluster": {"trials": 8, "repeats": 1},
 }
 

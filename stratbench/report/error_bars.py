@@ -14,6 +14,7 @@ import pandas as pd
 
 from ..analysis.coverage import COVERAGE_RULE, coverage_limit
 from ..analysis.group_fits import GROUP
+from ..core.domains import DEFAULT_WARP
 from ..experiment.store import PLOTS_DIR, ResultDir
 from . import style
 from .formatting import fmt, frame_table
@@ -37,6 +38,13 @@ def replicate_counts(cells: pd.DataFrame) -> list[int]:
     return sorted(int(m.group(1)) for m in map(_COVERAGE.match, cells.columns) if m)
 
 
+def _warps(rows: pd.DataFrame) -> list[str]:
+    """The warp's label, or for the domain default the warp it resolved to (as the report's
+    other tables show it)."""
+    return [w if label == DEFAULT_WARP else label for w, label in zip(rows["warp"],
+                                                                     rows["warp_label"])]
+
+
 def _shown(value: float, stderr: float) -> str:
     return "—" if not math.isfinite(value) else f"{value:.3f} ± {stderr:.3f}"
 
@@ -45,7 +53,7 @@ def _interval_rows(cells: pd.DataFrame) -> pd.DataFrame:
     last = cells.sort_values("n", kind="stable").groupby(GROUP, sort=False).tail(1).sort_index()
     return pd.DataFrame({
         "integrand": last["integrand_label"], "dim": last["dim"], "layout": last["layout_label"],
-        "warp": last["warp_label"], "N": last["n"], "mean": last["mean"].map(lambda v: fmt(v, 8)),
+        "warp": _warps(last), "N": last["n"], "mean": last["mean"].map(lambda v: fmt(v, 8)),
         "interval": [f"[{fmt(lo, 8)}, {fmt(hi, 8)}]"
                      for lo, hi in zip(last["ci_low"], last["ci_high"])],
         "exact": last["exact"].map(lambda v: fmt(v, 8)),
@@ -76,7 +84,7 @@ def coverage_table(cells: pd.DataFrame, n: int | None = None) -> pd.DataFrame:
     picked = cells[cells["n"] == n] if n is not None else \
         cells.sort_values("n", kind="stable").groupby(GROUP, sort=False).tail(1).sort_index()
     table = pd.DataFrame({"integrand": picked["integrand_label"], "dim": picked["dim"],
-                          "layout": picked["layout_label"], "warp": picked["warp_label"],
+                          "layout": picked["layout_label"], "warp": _warps(picked),
                           "N": picked["n"]})
     level = picked["coverage_level"]
     for r in rs:
