@@ -238,7 +238,8 @@ def test_report_intervals_are_at_the_slope_confidence(stored):
     text = (out / "report.md").read_text()
     assert "slope ± se [99.99% CI]" in text
     assert "Intervals are 99.99%" in text and "Bonferroni" in text
-    assert "95%" not in text
+    slopes = text.split("## Error bars")[0]  # the error-bar section's intervals are 95%
+    assert "95%" not in slopes and "## Error bars" in text
 
 
 # ------------------------------------------------------------------------- log factors
