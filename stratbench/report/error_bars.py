@@ -129,9 +129,9 @@ def _plots(store: ResultDir, cells: pd.DataFrame) -> list[str]:
 def coverage_section(root: str | Path, cells: pd.DataFrame) -> str:
     """Write the error-bar section of a report, and its coverage plots.
 
-    The text cites the finding that plain Student-t intervals from a modest number of RQMC
-    replicates were close to nominal and more reliable than some bootstrap-t intervals [1]_,
-    as cited by [2]_.
+    The text cites the finding that ordinary Student-t intervals from a modest number of RQMC
+    replicates were very effective, more reliable than some bootstrap-t intervals [1]_, as
+    summarised by [2]_.
 
     Parameters
     ----------
@@ -180,10 +180,10 @@ def coverage_section(root: str | Path, cells: pd.DataFrame) -> str:
         "its interval; coverage is the fraction of blocks whose interval holds the exact "
         "value, ± its binomial standard error sqrt(p (1 − p) / blocks). The blocks of "
         "different R share the cell's trials. Bold: below the level, where " + COVERAGE_RULE
-        + ". L'Ecuyer, Nakayama, Owen and Tuffin (2023) found plain Student-t intervals "
-        "from a modest number of RQMC replicates close to nominal, more reliable than some "
-        "bootstrap-t intervals (as Pan and Owen 2024 cite them); the table says where that "
-        "holds here and where it fails.", "",
+        + ". As Pan and Owen (2024) summarise L'Ecuyer, Nakayama, Owen and Tuffin (2023), "
+        "ordinary Student-t 95% intervals from a modest number of RQMC replicates were very "
+        "effective, even more reliable than some bootstrap-t intervals; the table says where "
+        "that holds here and where it fails.", "",
         "At each group's largest N:", "", frame_table(coverage_table(cells), format=str), ""]
     below = _below(cells)
     lines += ["Every cell below the level:" if below else "No cell's coverage is below the "
