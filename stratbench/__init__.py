@@ -1,6 +1,6 @@
 """stratbench: measure how stratified layouts reduce Monte Carlo variance."""
 
-from . import integrands, quality, samplers, warps  # noqa: F401  (public modules)
+from . import integrands, quality, samplers, techniques, warps  # noqa: F401  (public modules)
 from .core import numerics  # noqa: F401  (public module)
 from .analysis import (ConvergenceFit, expected_slope, fit_convergence, fit_power_law,
                        halving_factor, sweep, verdict)
@@ -12,7 +12,7 @@ from .pipeline import run_experiment
 
 __version__ = "0.1.0"
 
-__all__ = ["samplers", "integrands", "warps", "quality", "run_trials", "TrialResult", "sweep",
+__all__ = ["samplers", "integrands", "warps", "techniques", "quality", "run_trials", "TrialResult", "sweep",
            "fit_convergence", "fit_power_law", "ConvergenceFit", "expected_slope",
            "halving_factor", "verdict", "StratbenchError",
            "StratbenchTypeError", "StratbenchValueError", "UnknownNameError",

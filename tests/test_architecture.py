@@ -14,7 +14,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "stratbench"
 #: order is written.
 LAYERS = [
     ("stratbench.core",),
-    ("stratbench.samplers", "stratbench.integrands", "stratbench.warps"),
+    ("stratbench.samplers", "stratbench.integrands", "stratbench.warps", "stratbench.techniques"),
     ("stratbench.engine",),
     ("stratbench.analysis", "stratbench.quality"),
     ("stratbench.experiment",),

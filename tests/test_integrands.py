@@ -86,6 +86,13 @@ CASES: dict[str, list[Case]] = {
                    Case(2, {"occluder_height": 0.5, "occluder_edge": 0.2}),
                    Case(2, {"radius": 2.0, "occluder_height": 0.25, "occluder_edge": -0.3}),
                    Case(2, {"occluder_height": 0.5, "occluder_edge": 0.7})],
+    "keister": [Case(1), Case(2), Case(3), Case(5)],
+    "sobol_g": [Case(1), Case(2, {"a": [0.0, 4.5]}), Case(3, {"a": 1.0}), Case(6)],
+    "morokoff_caflisch": [Case(1), Case(2), Case(3, {"variant": "reciprocal"}), Case(6)],
+    "ishigami": [Case(3), Case(3, {"a": 5.0, "b": 0.3})],
+    "asian_geometric": [Case(1), Case(1, {"strike": 110.0, "volatility": 0.4}),
+                        Case(8, {"construction": "brownian_bridge"}),
+                        Case(8, {"construction": "pca", "rate": 0.0})],
 }
 
 #: (test, integrand) pairs exempt for every case, each with its reason
@@ -169,7 +176,11 @@ def test_docstring_summary_and_parameters(name):
         assert f"\n{param} :" in doc or f", {param} :" in doc, f"{name}: parameter {param} undocumented"
 
 
-@pytest.mark.parametrize("name", NAMES)
+#: integrands whose ``a`` is not a per-axis coefficient, each with the reason
+SCALAR_A = {"ishigami": "a and b weigh the function's two terms (Ishigami and Homma's names)"}
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n not in SCALAR_A])
 def test_per_dimension_parameters_are_tuples_of_length_dim(name):
     for case in CASES.get(name, []):
         f = case.build(name)
@@ -347,7 +358,20 @@ QUADRATURE = {
     "singular_product": lambda f: ([("ts", None)] * f.dim, None),
     "cosine_lobe": lambda f: ([("ts", None), ("gl", None)], _hemisphere),
     "disk_light": _disk_light,
+    "keister": lambda f: ([("ts", None)] * f.dim, None),  # Phi^-1 at both ends
+    "sobol_g": lambda f: ([("gl", constant_breaks([0.5]))] * f.dim, None),  # kinks at 1/2
+    "morokoff_caflisch": lambda f: ([("ts" if f.variant == "power" else "gl", None)] * f.dim,
+                                    None),  # x^(1/d): infinite slope at 0
+    "ishigami": _smooth,
+    "asian_geometric": lambda f: ([("ts", constant_breaks([_asian_kink(f)]))], None),
 }
+
+
+def _asian_kink(f):
+    """The u of dim 1 where the payoff's kink G = K lies (from the model, not f.exact)."""
+    drift = math.log(f.s0) + (f.rate - f.volatility ** 2 / 2) * f.maturity
+    z = (math.log(f.strike) - drift) / (f.volatility * math.sqrt(f.maturity))
+    return float(stats.norm.cdf(z))
 
 
 @pytest.mark.parametrize("name, case", cases_for("quadrature", keep=lambda c: c.dim <= 3))
@@ -635,6 +659,19 @@ BAD = [
     ("disk_light", 2, {"occluder_height": 1.5, "occluder_edge": 0.0}, ValueError, "occluder_height"),
     ("disk_light", 2, {"occluder_height": 0.5, "occluder_edge": -5.0}, ValueError, "occluder_edge"),
     ("disk_light", 2, {"occluder_height": 0.5, "occluder_edge": float("nan")}, ValueError, "occluder_edge"),
+    ("keister", 0, {}, ValueError, "dim"),
+    ("sobol_g", 2, {"a": -1.0}, ValueError, "a"),
+    ("sobol_g", 2, {"a": [1.0, 2.0, 3.0]}, ValueError, "a"),
+    ("morokoff_caflisch", 2, {"variant": "powr"}, ValueError, "variant"),
+    ("ishigami", 2, {}, ValueError, "dim"),
+    ("ishigami", 3, {"a": float("nan")}, ValueError, "a"),
+    ("ishigami", 3, {"b": "big"}, TypeError, "b"),
+    ("asian_geometric", 4, {"s0": 0.0}, ValueError, "s0"),
+    ("asian_geometric", 4, {"strike": -1.0}, ValueError, "strike"),
+    ("asian_geometric", 4, {"rate": float("inf")}, ValueError, "rate"),
+    ("asian_geometric", 4, {"volatility": 0.0}, ValueError, "volatility"),
+    ("asian_geometric", 4, {"maturity": "1y"}, TypeError, "maturity"),
+    ("asian_geometric", 4, {"construction": "bridge"}, ValueError, "construction"),
 ]
 
 

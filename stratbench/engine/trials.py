@@ -13,12 +13,14 @@ import torch
 
 from .. import integrands as _integrands
 from .. import samplers as _samplers
+from .. import techniques as _techniques
 from .. import warps as _warps
 from .budget import available_memory, format_bytes, parse_budget
 from .work_units import Plan, estimate_cell, format_seconds
 from ..core.params import count
 from ..core.params import dtype as as_dtype
-from ..core.errors import AllocationError, MemoryBudgetError, NonFiniteValueError, StratbenchTypeError
+from ..core.errors import (AllocationError, MemoryBudgetError, NonFiniteValueError,
+                           StratbenchTypeError, StratbenchValueError)
 from .vector_math import settle_vector_math
 from ..integrands import Integrand
 from ..samplers import Sampler
@@ -62,6 +64,9 @@ class TrialResult:
         Worker threads the run used.
     peak_bytes : int
         The planned peak memory of the run, in bytes.
+    technique : str
+        The technique's label (:attr:`stratbench.techniques.Technique.label`), ``"plain"``
+        without one.
     mean : float
         Mean of the trial estimates (a property).
     variance : float
@@ -88,10 +93,12 @@ class TrialResult:
     chunks: int = field(default=1, compare=False)
     workers: int = field(default=1, compare=False)
     peak_bytes: int = field(default=0, compare=False)
+    technique: str = "plain"
 
     def __repr__(self) -> str:
         exact = "" if self.exact is None else f", exact={self.exact:.6g}"
-        return (f"TrialResult({self.sampler} on {self.integrand}, warp {self.warp}, dim "
+        technique = "" if self.technique == "plain" else f", technique {self.technique}"
+        return (f"TrialResult({self.sampler} on {self.integrand}, warp {self.warp}{technique}, dim "
                 f"{self.dim}, n {self.n}, {self.trials} trials, {self.dtype}: mean="
                 f"{self.mean:.6g}, variance={self.variance:.3g}{exact}, "
                 f"seconds={self.seconds:.3g})")
@@ -262,6 +269,7 @@ def run_trials(
     memory_budget: int | str | None = None,
     progress: bool | Progress | None = None,
     first_trial: int = 0,
+    technique=None,
 ) -> TrialResult:
     """Estimate the integral ``trials`` times with ``n`` stratified points each.
 
@@ -300,6 +308,12 @@ def run_trials(
         Index of the first trial: the batch runs trials ``first_trial .. first_trial +
         trials - 1`` of the seed's streams, so a cell split into trial ranges (shards) gives
         the same estimates, in order, as one batch of all its trials.
+    technique : str, Technique or None
+        How each trial spends its ``n`` integrand evaluations
+        (:mod:`stratbench.techniques`: ``antithetic``, ``control_variate``, ``mis``, ...);
+        None is ``plain``, the mean of ``f(T(u)) / p(T(u))``. ``n`` always counts integrand
+        evaluations; a technique's parts draw from streams of their own, each a function of
+        ``(seed, trial)``, so the guarantees above hold for every technique.
 
     Returns
     -------
@@ -330,11 +344,20 @@ def run_trials(
     torch.Size([8])
     """
     dim, n, trials = count(dim, "dim"), count(n, "n"), count(trials, "trials")
+    method = _techniques.resolve(technique)
+    if warp is not None and not method.uses_warp:
+        raise StratbenchValueError(
+            f"technique {method.name} brings its own warps; got warp {warp!r} as well (pass "
+            f"warp=None)")
     f, layout, density = resolve_cell(integrand, sampler, warp, dim)
     seed, dtype = count(seed, "seed", minimum=0), as_dtype(dtype)
     first_trial = count(first_trial, "first_trial", minimum=0)
-    layout.check(n, dim)
-    layout.check_dtype(n, dim, dtype)
+    if method.name == _techniques.DEFAULT_TECHNIQUE:
+        layout.check(n, dim)
+    parts = method.parts(n, layout, dim)
+    for part in parts:
+        part.layout.check_dtype(part.n, part.dim, dtype)
+    method.bind(f, density, dim)
     budget = parse_budget(memory_budget)
     # Before any block runs: oneMKL picks a vector-math kernel on a function's first call,
     # and a first call made by several threads at once can run a low-accuracy kernel for one
@@ -344,17 +367,56 @@ def run_trials(
     device = torch.device(device)
     itemsize = torch.empty((), dtype=dtype).element_size()
     threads = torch.get_num_threads() if device.type == "cpu" else 1
-    estimate = estimate_cell(layout, n, dim, trials, point_dim=f.point_dim, itemsize=itemsize,
-                             budget=budget, threads=threads)
-    if not estimate.fits:
-        raise MemoryBudgetError(f"{layout.name}: {estimate.reason} (estimated "
-                                f"{estimate.describe()})")
-    plan = estimate.plan
+    plans = []
+    for part in parts:
+        estimate = estimate_cell(part.layout, part.n, part.dim, trials,
+                                 point_dim=f.point_dim * part.evaluations, itemsize=itemsize,
+                                 budget=budget, threads=threads)
+        if not estimate.fits:
+            raise MemoryBudgetError(f"{part.layout.name}: {estimate.reason} (estimated "
+                                    f"{estimate.describe()})")
+        plans.append(estimate.plan)
     where = f"integrand {f.name} (layout {layout.name}, dim {dim}, n {n}, trials {trials})"
-    report = _resolve_progress(progress, f"{layout.name} n={n} dim={dim}", n * trials)
-    chunk_means = torch.empty(trials, plan.chunks, dtype=torch.float64)
+    total = sum(part.n for part in parts) * trials
+    report = _resolve_progress(progress, f"{layout.name} n={n} dim={dim}", total)
+
+    start = time.perf_counter()
+    means, done = [], 0
+    for index, (part, plan) in enumerate(zip(parts, plans)):
+        offset = done
+        part_report = None if report is None else (
+            lambda points, _total, offset=offset: report(offset + points, total))
+        means.append(_run_part(method, index, part, plan, f, density, dim, n, trials,
+                               _techniques.part_seed(seed, part.stream), first_trial, dtype, device,
+                               part_report, where, budget))
+        done += part.n * trials
+    estimates = method.combine(means)
+    seconds = time.perf_counter() - start
+    if not bool(torch.isfinite(estimates).all()):
+        bad = int((~torch.isfinite(estimates)).nonzero()[0, 0])
+        raise NonFiniteValueError(
+            f"{where}: technique {method.label} gave {estimates[bad].item()} in trial "
+            f"{first_trial + bad}")
+    plan = plans[0]
+    return TrialResult(
+        estimates=estimates, seconds=seconds, integrand=f.name, sampler=layout.name,
+        warp=density.name, dim=dim, n=n, trials=trials, seed=seed,
+        dtype=str(dtype).replace("torch.", ""), exact=f.exact, abs_exact=f.abs_exact,
+        block=plan.block, chunks=plan.chunks, workers=plan.workers,
+        peak_bytes=max(p.peak_bytes for p in plans), technique=method.label,
+    )
+
+
+def _run_part(method, index, part, plan, f, density, dim, n, trials, seed, first_trial, dtype,
+              device, report, where, budget) -> torch.Tensor:
+    """The per-trial means ``(trials, s)`` of one part's statistics: the part's points drawn
+    chunk by chunk from the streams of ``(seed, trial, chunk)``, each chunk's statistics
+    summed in an order fixed by the chunk's length, the chunk means weighted by their sizes."""
+    layout = part.layout
+    chunk_means: list = [None]
     draw_device = device if layout.index_wise else torch.device("cpu")
-    shared_keys = _SharedKeys(layout, n, dim, seed, draw_device, plan.chunks)
+    shared_keys = _SharedKeys(layout, part.n, part.dim, seed, draw_device, plan.chunks)
+    lock = threading.Lock()
 
     def run_unit(unit: int) -> int:
         block, chunk = divmod(unit, plan.chunks)
@@ -363,35 +425,33 @@ def run_trials(
         indices = range(first_trial + first, first_trial + first + sets)
         generators = chunk_generators(seed, indices, chunk, draw_device)
         keys = shared_keys.take(block, indices, generators if chunk == 0 else None)
-        u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype).to(device)
-        x = density.forward(u)
-        values = f(x) if density.is_identity else f(x) * density.weight(u, x)
-        values = values.to(torch.float64)
-        shift = values[:, :1]  # summing h - h[0] keeps f + 1e8 exact to rounding of h itself
-        sums = row_sums(values - shift)
+        u = layout.sample_chunk(part.n, part.dim, chunk, keys, generators, dtype).to(device)
+        values, x = method.statistics(index, f, density, u)  # (rows, m, s)
+        values = values.transpose(1, 2)  # (rows, s, m)
+        rows, stats, points = values.shape
+        shift = values[:, :, :1]  # summing h - h[0] keeps f + 1e8 exact to rounding of h itself
+        sums = row_sums((values - shift).reshape(rows * stats, points)).reshape(rows, stats)
         if not bool(torch.isfinite(sums).all()):  # NaN and inf reach the sums: scan only then
-            raise _non_finite(values, u, x, first_trial + first, f, layout, density, dim, n,
-                              chunk * plan.chunk_points)
-        chunk_means[first:first + sets, chunk] = (shift[:, 0] + sums / values.shape[1]).cpu()
+            column = int((~torch.isfinite(sums)).nonzero()[0, 1])
+            raise _non_finite(values[:, column], u, x, first_trial + first, f, layout, density,
+                              dim, n, chunk * plan.chunk_points)
+        with lock:
+            if chunk_means[0] is None:
+                chunk_means[0] = torch.empty(trials, plan.chunks, stats, dtype=torch.float64)
+        chunk_means[0][first:first + sets, chunk] = (shift[:, :, 0] + sums / points).cpu()
         shared_keys.release(block)
-        return sets * values.shape[1]
+        return sets * points
 
-    start = time.perf_counter()
-    _run_units(run_unit, plan, report, n * trials, where, budget)
+    _run_units(run_unit, plan, report, part.n * trials, where, budget)
+    table = chunk_means[0]
     if plan.chunks == 1:
-        estimates = chunk_means[:, 0].clone()
-    else:
-        last = n - (plan.chunks - 1) * plan.chunk_points
-        weights = torch.full((plan.chunks,), plan.chunk_points / n, dtype=torch.float64)
-        weights[-1] = last / n
-        estimates = row_sums(chunk_means * weights)
-    seconds = time.perf_counter() - start
-    return TrialResult(
-        estimates=estimates, seconds=seconds, integrand=f.name, sampler=layout.name,
-        warp=density.name, dim=dim, n=n, trials=trials, seed=seed,
-        dtype=str(dtype).replace("torch.", ""), exact=f.exact, abs_exact=f.abs_exact,
-        block=plan.block, chunks=plan.chunks, workers=plan.workers, peak_bytes=plan.peak_bytes,
-    )
+        return table[:, 0].clone()
+    last = part.n - (plan.chunks - 1) * plan.chunk_points
+    weights = torch.full((plan.chunks,), plan.chunk_points / part.n, dtype=torch.float64)
+    weights[-1] = last / part.n
+    stats = table.shape[-1]
+    combined = row_sums((table * weights[:, None]).transpose(1, 2).reshape(trials * stats, -1))
+    return combined.reshape(trials, stats)
 
 
 class _SharedKeys:

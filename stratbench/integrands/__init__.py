@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..core.errors import StratbenchTypeError
 from ..core.registry import Registry
-from . import genz, geometric, periodic, polynomial, scenes
+from . import asian_option, genz, geometric, periodic, polynomial, qmc_classics, scenes
 from .base import SMOOTHNESS, CallableIntegrand, Integrand
 
 registry: Registry[Integrand] = Registry("integrand")
@@ -38,6 +38,11 @@ register("pixel_lens_time")(scenes.PixelLensTime)
 register("cosine_lobe")(scenes.CosineLobe)
 register("disk_light")(scenes.DiskLight)
 register("periodic_product")(periodic.PeriodicProduct)
+register("keister")(qmc_classics.Keister)
+register("sobol_g")(qmc_classics.SobolG)
+register("morokoff_caflisch")(qmc_classics.MorokoffCaflisch)
+register("ishigami")(qmc_classics.Ishigami)
+register("asian_geometric")(asian_option.AsianGeometric)
 
 
 def get(name: str, dim: int, **params) -> Integrand:
