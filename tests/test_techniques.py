@@ -320,3 +320,31 @@ def test_bridge_and_pca_beat_the_standard_construction_under_sobol():
         assert low > 2, (construction, low)
         assert abs(runs[construction].mean - runs[construction].exact) <= \
             Z * runs[construction].stderr
+
+
+# ----------------------------------------------------------------------------- configs
+def test_config_techniques_cross_with_layouts_and_keep_plain_cells_as_they_were():
+    from stratbench.experiment.cells import expand_cells
+    from stratbench.experiment.config import parse_config
+    from stratbench.experiment.rows import run_cell
+
+    base = {"name": "t", "trials": 4, "dims": [2], "ns": {"min": 60, "max": 250, "count": 2},
+            "integrands": ["sum_exp"], "layouts": ["independent", "sobol"]}
+    plain_only = parse_config(base)
+    crossed = parse_config({**base, "techniques": ["plain", "antithetic",
+                                                   {"name": "control_variate", "label": "cv",
+                                                    "function": "sum_squared"}]})
+    before = expand_cells(plain_only)
+    after = expand_cells(crossed)
+    assert len(after) == 3 * len(before)
+    plain = [c for c in after if c.plain]
+    assert [c.id for c in plain] == [c.id for c in before]  # ids and seeds as without techniques
+    assert [c.seed(0) for c in plain] == [c.seed(0) for c in before]
+    anti = [c for c in after if c.technique.key == "antithetic"]
+    assert {c.n for c in anti if c.layout.name == "sobol"} == {64, 256}
+    assert all(c.n % 2 == 0 for c in anti)
+    assert len({c.id for c in after}) == len(after)
+    row = run_cell(next(c for c in after if c.technique.key == "cv"), crossed)
+    assert row["technique"] == "control_variate" and row["technique_label"] == "cv"
+    assert "techniques" not in plain_only.to_dict()
+    assert parse_config(crossed.to_dict()) == crossed

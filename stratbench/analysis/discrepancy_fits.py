@@ -11,7 +11,7 @@ from ..core.errors import StratbenchValueError
 from ..core.stats import SLOPE_CONFIDENCE
 from ..quality import KINDS
 from .power_law import fit_convergence, verdict
-from .group_fits import GROUP, MIN_POINTS
+from .group_fits import GROUP, MIN_POINTS, with_techniques
 
 #: the cells-table column of the layout's own exponent of E D^2 in N (every kind alike:
 #: :meth:`stratbench.samplers.Sampler.discrepancy_slope`)
@@ -68,6 +68,7 @@ def quality_fit_table(cells: pd.DataFrame) -> pd.DataFrame:
         ``"no fit: ..."`` where no slope can be fitted.
     """
     rows = []
+    cells = with_techniques(cells)
     for kind in quality_kinds(cells):
         mean, se = f"discrepancy_{kind}", f"discrepancy_{kind}_stderr"
         for keys, group in cells.groupby(GROUP, sort=False):

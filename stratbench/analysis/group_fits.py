@@ -47,7 +47,9 @@ HEAVY_ERRORS_RULE = (
 HEAVY_ERRORS_Z = normal_isf(FALSE_ALARM)
 #: fewest distinct n a slope is fitted to
 MIN_POINTS = 3
-GROUP = ["integrand_label", "dim", "layout_label", "warp_label"]
+GROUP = ["integrand_label", "dim", "layout_label", "warp_label", "technique_label"]
+#: the technique of a cells table stored before techniques existed
+PLAIN_TECHNIQUE = "plain"
 FIT_COLUMNS = [
     "integrand", "integrand_label", "dim", "layout", "layout_label", "warp", "warp_label",
     "smoothness", "points", "n_min", "n_max", "slope", "stderr", "ci_low", "ci_high",
@@ -57,7 +59,27 @@ FIT_COLUMNS = [
     "cost_exponent", "max_share", "tail_index", "tail_variance",
     "log_power", "finite_n_slope", "asymptotic_finite_n_slope",
     "kurtosis", "kurtosis_n", "heavy_errors", "biased_cells", "warning",
+    "technique", "technique_label",
 ]
+
+
+def with_techniques(cells: pd.DataFrame) -> pd.DataFrame:
+    """Give a cells table its technique columns: a table stored before techniques existed
+    ran every cell plain.
+
+    Parameters
+    ----------
+    cells : pandas.DataFrame
+        A cells table.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``cells`` itself if it has ``technique`` and ``technique_label``, else a copy with
+        the missing ones set to ``"plain"``.
+    """
+    missing = [c for c in ("technique", "technique_label") if c not in cells.columns]
+    return cells.assign(**{c: PLAIN_TECHNIQUE for c in missing}) if missing else cells
 
 
 #: rounding allowance of a cell's mean, in units of its dtype's epsilon times sqrt(n) times
@@ -310,6 +332,8 @@ def fit_group(group: pd.DataFrame) -> dict:
         "integrand": first["integrand"], "integrand_label": first["integrand_label"],
         "dim": dim, "layout": first["sampler"], "layout_label": first["layout_label"],
         "warp": first["warp"], "warp_label": first["warp_label"],
+        "technique": first.get("technique", PLAIN_TECHNIQUE),
+        "technique_label": first.get("technique_label", PLAIN_TECHNIQUE),
         "smoothness": first["smoothness"], "points": int(group["n"].nunique()),
         "confidence": SLOPE_CONFIDENCE, "expected": expected,
         "halving_factor": halving_factor(expected),
@@ -365,7 +389,7 @@ def fit_group(group: pd.DataFrame) -> dict:
 
 
 def fit_table(cells: pd.DataFrame) -> pd.DataFrame:
-    """Fit every integrand x dim x layout x warp group of a cells table.
+    """Fit every integrand x dim x layout x warp x technique group of a cells table.
 
     Parameters
     ----------
@@ -378,5 +402,6 @@ def fit_table(cells: pd.DataFrame) -> pd.DataFrame:
         One :func:`fit_group` row per group (the columns :data:`GROUP`), in the order the
         groups first appear in ``cells``; columns :data:`FIT_COLUMNS`.
     """
+    cells = with_techniques(cells)
     rows = [fit_group(g) for _, g in cells.groupby(GROUP, sort=False)]
     return pd.DataFrame(rows, columns=FIT_COLUMNS)

@@ -3,6 +3,7 @@ cut into work units (:mod:`stratbench.engine.work_units`) that run on every work
 
 from __future__ import annotations
 
+import copy
 import sys
 import threading
 import time
@@ -357,6 +358,7 @@ def run_trials(
     parts = method.parts(n, layout, dim)
     for part in parts:
         part.layout.check_dtype(part.n, part.dim, dtype)
+    method = copy.copy(method)  # bound to this cell only: a shared technique stays unbound
     method.bind(f, density, dim)
     budget = parse_budget(memory_budget)
     # Before any block runs: oneMKL picks a vector-math kernel on a function's first call,

@@ -1,7 +1,7 @@
-"""Cells: what an experiment computes, one integrand x dim x layout x warp x n each.
+"""Cells: what an experiment computes, one integrand x dim x layout x warp x technique x n each.
 
 A cell runs ``trials`` trials with its own seed ``derive_seed(seed, integrand, layout, warp,
-dim, n)`` (labels, not positions), so a cell's numbers do not depend on which other cells the
+dim, n)`` (labels, not positions; a technique other than ``plain`` joins the labels), so a cell's numbers do not depend on which other cells the
 config has, on their order, or on whether the run was interrupted and resumed. Running a
 cell's trials is :mod:`.shards`' business, its table row :mod:`.rows`'.
 """
@@ -15,15 +15,19 @@ from typing import Any
 
 from .. import integrands as _integrands
 from .. import samplers as _samplers
+from .. import techniques as _techniques
 from .. import warps as _warps
 from ..analysis.tails import integrand_tail
 from ..core.streams import derive_seed
-from .config import DEFAULT_WARP, Entry, Experiment, IntegrandEntry, resolve_ns
+from .config import DEFAULT_TECHNIQUE, DEFAULT_WARP, Entry, Experiment, IntegrandEntry, resolve_ns
+
+#: the technique entry of a cell that names none
+PLAIN = Entry(name=DEFAULT_TECHNIQUE)
 
 
 @dataclass(frozen=True)
 class Cell:
-    """One integrand x dim x layout x warp x n of an experiment.
+    """One integrand x dim x layout x warp x technique x n of an experiment.
 
     Made by :func:`expand_cells`. The cell is named by :attr:`key` (labels, dim and n), never
     by its position in the config.
@@ -43,6 +47,8 @@ class Cell:
     n_requested : int
         The count the config asked for, before a range was rounded to the layout's
         admissible counts (equal to ``n`` for an explicit list).
+    technique : Entry
+        The technique's config entry (``plain`` by default).
     """
 
     integrand: IntegrandEntry
@@ -51,12 +57,23 @@ class Cell:
     dim: int
     n: int
     n_requested: int
+    technique: Entry = PLAIN
+
+    @property
+    def plain(self) -> bool:
+        """Whether the cell runs the plain estimate (then its key and seed are those of a
+        config without techniques)."""
+        return self.technique.key == DEFAULT_TECHNIQUE
 
     @property
     def key(self) -> dict[str, Any]:
-        """What names the cell: labels, dim and n."""
-        return {"integrand": self.integrand.key, "layout": self.layout.key,
-                "warp": self.warp.key, "dim": self.dim, "n": self.n}
+        """What names the cell: labels, dim and n (and the technique's label, unless
+        ``plain``)."""
+        key = {"integrand": self.integrand.key, "layout": self.layout.key,
+               "warp": self.warp.key, "dim": self.dim, "n": self.n}
+        if not self.plain:
+            key["technique"] = self.technique.key
+        return key
 
     @property
     def id(self) -> str:
@@ -67,8 +84,9 @@ class Cell:
     @property
     def label(self) -> str:
         """The cell in words, for messages."""
+        technique = "" if self.plain else f", {self.technique.key}"
         return (f"cell {self.id} ({self.integrand.key}, dim {self.dim}, {self.layout.key}, "
-                f"{self.warp.key}, n {self.n})")
+                f"{self.warp.key}{technique}, n {self.n})")
 
     def seed(self, experiment_seed: int) -> int:
         """Derive the cell's seed from the experiment's.
@@ -82,12 +100,15 @@ class Cell:
         -------
         int
             ``derive_seed(experiment_seed, integrand, layout, warp, dim, n)`` of the cell's
-            labels: a function of the experiment seed and the cell's key only, so it does not
-            change with the other cells of the config or their order.
+            labels (the technique's label last, unless ``plain``): a function of the
+            experiment seed and the cell's key only, so it does not change with the other
+            cells of the config or their order.
         """
         key = self.key
-        return derive_seed(experiment_seed, key["integrand"], key["layout"], key["warp"],
-                           self.dim, self.n)
+        labels = (key["integrand"], key["layout"], key["warp"], self.dim, self.n)
+        if not self.plain:
+            labels += (key["technique"],)
+        return derive_seed(experiment_seed, *labels)
 
 
 def _sampler(entry: Entry):
@@ -108,17 +129,19 @@ def expand_cells(experiment: Experiment) -> list[Cell]:
     Returns
     -------
     list of Cell
-        Integrand-major, then dim, layout and warp, with n fastest (increasing).
+        Integrand-major, then dim, layout, technique and warp, with n fastest (increasing).
     """
     cells = []
     for integrand in experiment.integrands:
         for dim in experiment.dims_of(integrand):
             for layout in experiment.layouts:
                 sampler = _sampler(layout)
-                pairs = resolve_ns(experiment.ns_for(dim), sampler, dim)
-                for warp in experiment.warps_of(integrand):
-                    cells += [Cell(integrand, layout, warp, dim, n, requested)
-                              for requested, n in pairs]
+                for entry in experiment.techniques:
+                    technique = _techniques.get(entry.name, **entry.params)
+                    pairs = resolve_ns(experiment.ns_for(dim), sampler, dim, technique)
+                    for warp in experiment.warps_of(integrand):
+                        cells += [Cell(integrand, layout, warp, dim, n, requested, entry)
+                                  for requested, n in pairs]
     return cells
 
 
@@ -133,12 +156,14 @@ def resolved_ns(cells: list[Cell]) -> dict[str, dict[str, list[int]]]:
     Returns
     -------
     dict of str to dict of str to list of int
-        Layout label -> dim (as a string, as JSON writes it) -> the distinct n used, in the
-        order the cells first use them.
+        Layout label (``layout + technique`` for a technique other than ``plain``) -> dim
+        (as a string, as JSON writes it) -> the distinct n used, in the order the cells
+        first use them.
     """
     table: dict[str, dict[str, list[int]]] = {}
     for cell in cells:
-        ns = table.setdefault(cell.layout.key, {}).setdefault(str(cell.dim), [])
+        name = cell.layout.key if cell.plain else f"{cell.layout.key} + {cell.technique.key}"
+        ns = table.setdefault(name, {}).setdefault(str(cell.dim), [])
         if cell.n not in ns:
             ns.append(cell.n)
     return table
@@ -191,6 +216,21 @@ class CellObjects:
             ``stratbench.samplers.get(entry.name, **entry.params)``, built once.
         """
         return self._get(("s", entry.key), lambda: _sampler(entry))
+
+    def technique(self, entry: Entry):
+        """Give the technique of a config entry.
+
+        Parameters
+        ----------
+        entry : Entry
+            The technique's config entry (name and parameters).
+
+        Returns
+        -------
+        Technique
+            ``stratbench.techniques.get(entry.name, **entry.params)``, built once.
+        """
+        return self._get(("q", entry.key), lambda: _techniques.get(entry.name, **entry.params))
 
     def warp(self, integrand: IntegrandEntry, entry: Entry):
         """Give the warp of a config entry, as the integrand's cells use it.

@@ -18,7 +18,9 @@ from .shards import ShardResult, run_shard, shards_of
 #: columns the experiment adds to :data:`stratbench.analysis.COLUMNS`
 LABEL_COLUMNS = ["cell", "integrand_label", "layout_label", "warp_label", "additive",
                  "expected_slope", "log_power"]
-CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:]
+#: the technique's columns, last (a table without techniques reads as plain throughout)
+TECHNIQUE_COLUMNS = ["technique", "technique_label"]
+CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:] + TECHNIQUE_COLUMNS
 
 
 def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResult],
@@ -75,7 +77,8 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
     row.update(cell=cell.id, integrand_label=cell.integrand.key, layout_label=cell.layout.key,
                warp_label=cell.warp.key, additive=additive,
                expected_slope=sampler.theory(f.smoothness, cell.dim, additive),
-               log_power=sampler.log_power(f.smoothness, cell.dim, additive))
+               log_power=sampler.log_power(f.smoothness, cell.dim, additive),
+               technique=cell.technique.name, technique_label=cell.technique.key)
     row.update(cell_discrepancies(sampler, cell.n, cell.dim, experiment.trials,
                                   cell.seed(experiment.seed), experiment.quality,
                                   experiment.dtype))

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..analysis.group_fits import (BIAS_RULE, GROUP, HEAVY_ERRORS_RULE, HEAVY_TAIL_VERDICT, LOG_FACTOR_VERDICT,
-                             MIN_POINTS, fit_table)
+                             MIN_POINTS, PLAIN_TECHNIQUE, fit_table, with_techniques)
 from ..core.domains import DEFAULT_WARP
 from ..core.stats import SLOPE_CONFIDENCE
 from ..core.files import atomic_write_text, write_table
@@ -22,6 +22,7 @@ from ..experiment.store import (FITS_CSV, PLOTS_DIR, REPORT, ResultDir, incomple
                                 read_pixels)
 from .formatting import frame_table
 from .point_quality import quality_section
+from .technique_section import technique_section
 
 #: samples needed to halve the variance of a smooth integrand under jittered sampling,
 #: d = 1..6, by Mitchell's (1996) rule as the CGAFaq entry on stratified sampling tabulates it,
@@ -45,15 +46,18 @@ def speed_table(cells: pd.DataFrame) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One row per integrand x dim x layout x warp: the group's columns, ``sampler``,
-        ``warp``, ``n``, ``rmse``, ``seconds_per_trial``, ``efficiency`` = 1 / (MSE x seconds
-        per trial) and ``vs_independent``, the efficiency over that of the ``independent``
-        layout on the same integrand, dim and warp (NaN when the experiment has none).
+        One row per integrand x dim x layout x warp x technique: the group's columns,
+        ``sampler``, ``warp``, ``n``, ``rmse``, ``seconds_per_trial``, ``efficiency`` = 1 /
+        (MSE x seconds per trial) and ``vs_independent``, the efficiency over that of the
+        plain ``independent`` layout on the same integrand, dim and warp (NaN when the
+        experiment has none).
     """
+    cells = with_techniques(cells)
     largest = cells.loc[cells.groupby(GROUP, sort=False)["n"].idxmax()]
     table = largest[GROUP + ["sampler", "warp", "n", "rmse", "seconds_per_trial", "efficiency"]]
     table = table.reset_index(drop=True)
-    plain = table[table["sampler"] == "independent"]
+    plain = table[(table["sampler"] == "independent")
+                  & (table["technique_label"] == PLAIN_TECHNIQUE)]
     base = plain.set_index(["integrand_label", "dim", "warp_label"])["efficiency"]
     base = base[~base.index.duplicated()]
     keys = pd.MultiIndex.from_frame(table[["integrand_label", "dim", "warp_label"]])
@@ -88,9 +92,11 @@ def halving_table(fits: pd.DataFrame) -> pd.DataFrame:
     dims = sorted(int(d) for d in fits["dim"].unique())
     rows = [{"group": "Mitchell 1996 (smooth, jittered)",
              **{f"d={d}": _num(MITCHELL_HALVING.get(d)) for d in dims}}]
-    for (integrand, layout, warp), g in fits.groupby(
-            ["integrand_label", "layout_label", "warp_label"], sort=False):
-        row = {"group": f"{integrand} / {layout}" + ("" if warp == DEFAULT_WARP else f" / {warp}")}
+    fits = with_techniques(fits)
+    for (integrand, layout, warp, technique), g in fits.groupby(
+            ["integrand_label", "layout_label", "warp_label", "technique_label"], sort=False):
+        row = {"group": f"{integrand} / {layout}" + ("" if warp == DEFAULT_WARP else f" / {warp}")
+                        + ("" if technique == PLAIN_TECHNIQUE else f" + {technique}")}
         for _, fit in g.iterrows():
             row[f"d={int(fit['dim'])}"] = (
                 f"{_num(fit['fitted_halving_factor'])} ({_num(fit['halving_factor'])})"
@@ -108,6 +114,12 @@ def _num(value, digits: int = 2) -> str:
 def _fitted(fit) -> bool:
     return isinstance(fit["slope"], float) and math.isfinite(fit["slope"]) and \
         fit["verdict"] != HEAVY_TAIL_VERDICT
+
+
+def _layout_shown(row) -> str:
+    """The layout's label, then ``" + <technique>"`` unless the technique is plain."""
+    technique = row.get("technique_label", PLAIN_TECHNIQUE)
+    return row["layout_label"] + ("" if technique == PLAIN_TECHNIQUE else f" + {technique}")
 
 
 def _warp_shown(row) -> str:
@@ -156,7 +168,7 @@ def _slope_rows(fits: pd.DataFrame) -> pd.DataFrame:
         shows_log = (fit.get("log_power") or 0) > 0 and _fitted(fit) and math.isfinite(finite)
         rows.append({
             "integrand": fit["integrand_label"], "dim": int(fit["dim"]),
-            "layout": fit["layout_label"], "warp": warp,
+            "layout": _layout_shown(fit), "warp": warp,
             "N": f"{int(fit['n_min'])}–{int(fit['n_max'])} ({int(fit['points'])})",
             f"slope ± se [{level} CI]": slope, "expected": _num(fit["expected"], 3),
             "finite-N": _num(finite, 3) if shows_log else "",
@@ -207,7 +219,7 @@ def _speed_rows(speed: pd.DataFrame) -> pd.DataFrame:
     exact = speed["rmse"] == 0
     return pd.DataFrame({
         "integrand": speed["integrand_label"], "dim": speed["dim"],
-        "layout": speed["layout_label"], "warp": speed.apply(_warp_shown, axis=1),
+        "layout": speed.apply(_layout_shown, axis=1), "warp": speed.apply(_warp_shown, axis=1),
         "N": speed["n"],
         "RMSE": speed["rmse"].map(_sig),
         "s / trial": speed["seconds_per_trial"].map(_sig),
@@ -357,6 +369,7 @@ def render_markdown(manifest: dict, cells: pd.DataFrame, fits: pd.DataFrame,
         "dim and warp. Seconds come from one timed batch of every trial per cell, so at small "
         "N they are noisy (`stratbench bench` times repeats).", "",
         frame_table(_speed_rows(speed_table(cells))), "",
+        *technique_section(cells),
     ]
     if pixels:
         lines += _pixels_section(pixels)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..analysis.group_fits import PLAIN_TECHNIQUE, with_techniques
 from ..core.domains import DEFAULT_WARP
 from . import style
 
@@ -38,20 +39,25 @@ def line_label(row) -> str:
     Parameters
     ----------
     row : mapping or pandas.Series
-        A row of the cells table (its ``layout_label`` and ``warp_label``).
+        A row of the cells table (its ``layout_label``, ``warp_label`` and, where stored,
+        ``technique_label``).
 
     Returns
     -------
     str
-        The layout's label, then ``" / <warp label>"`` unless the warp is the default.
+        The layout's label, then ``" / <warp label>"`` unless the warp is the default, then
+        ``" + <technique label>"`` unless the technique is plain.
     """
     warp = row["warp_label"]
-    return row["layout_label"] + ("" if warp == DEFAULT_WARP else f" / {warp}")
+    technique = row.get("technique_label", PLAIN_TECHNIQUE)
+    return row["layout_label"] + ("" if warp == DEFAULT_WARP else f" / {warp}") + \
+        ("" if technique == PLAIN_TECHNIQUE else f" + {technique}")
 
 
 def _lines(cells: pd.DataFrame):
-    """(label, rows) per layout x warp, in the cells' order."""
-    for _, line in cells.groupby(["layout_label", "warp_label"], sort=False):
+    """(label, rows) per layout x warp x technique, in the cells' order."""
+    cells = with_techniques(cells)
+    for _, line in cells.groupby(["layout_label", "warp_label", "technique_label"], sort=False):
         yield line_label(line.iloc[0]), line.sort_values("n")
 
 
@@ -83,7 +89,8 @@ def variance_figure(cells: pd.DataFrame, fits: pd.DataFrame, integrand: str):
     matplotlib.figure.Figure
         The figure, on an Agg canvas (see :mod:`stratbench.report.style`).
     """
-    mine = cells[cells["integrand_label"] == integrand]
+    mine = with_techniques(cells[cells["integrand_label"] == integrand])
+    fits = with_techniques(fits)
     dims = sorted(mine["dim"].unique())
     color = style.colors(label for label, _ in _lines(mine))
     fig, axes = style.panels(len(dims))
@@ -96,7 +103,8 @@ def variance_figure(cells: pd.DataFrame, fits: pd.DataFrame, integrand: str):
             first = line.iloc[0]
             fit = fits[(fits["integrand_label"] == integrand) & (fits["dim"] == dim)
                        & (fits["layout_label"] == first["layout_label"])
-                       & (fits["warp_label"] == first["warp_label"])]
+                       & (fits["warp_label"] == first["warp_label"])
+                       & (fits["technique_label"] == first["technique_label"])]
             expected = fit["expected"].iloc[0] if len(fit) else np.nan
             if ok.any() and expected is not None and np.isfinite(expected):
                 n0, v0 = line["n"][ok].iloc[0], line["variance"][ok].iloc[0]

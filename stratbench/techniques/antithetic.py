@@ -71,6 +71,27 @@ class Antithetic(Technique):
     def admissible_rule(self, layout, dim):
         return f"n = 2 m, m admissible for {layout.name} ({layout.admissible_rule(dim)})"
 
+    def composition(self, layout):
+        if layout == "independent":
+            return ("pays where f is monotone (the pair's values are negatively correlated: "
+                    "30.9x on e^x); doubles the variance where f is symmetric about the centre")
+        if layout in ("jittered", "grid", "latin_hypercube", "multi_jittered",
+                      "correlated_multi_jittered", "orthogonal_array", "padded"):
+            return ("the reflection maps cells onto mirrored cells, so the set stays "
+                    "stratified, but on the strata of n/2 points: pairs in mirrored cells "
+                    "replace the n-cell stratification, and only f's part that is odd about "
+                    "the centre within the coarser cells is cancelled")
+        if layout in ("sobol", "halton", "pmj02"):
+            return ("the reflection of a (t, m, s)-net is a (t, m, s)-net (each digit "
+                    "complemented), but the union of a net and its reflection is in general "
+                    "not a (t, m+1, s)-net: the finer strata of n points are lost")
+        if layout in ("lattice", "lattice_cbc", "kronecker"):
+            return ("a lattice shifted by Delta reflects onto the same lattice shifted by "
+                    "-Delta: the union is the n/2-point rule at two shifts, a coarser rule "
+                    "than n points; an unshifted rank-1 lattice is symmetric "
+                    "(1 - x_i = x_(n-i)), where the reflection adds no new point at all")
+        return ""
+
     def _statistics(self, index, f, warp, u):
         ahead, x, _ = weighted(f, warp, u)
         behind, _, _ = weighted(f, warp, reflect(u))

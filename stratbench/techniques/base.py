@@ -384,6 +384,22 @@ class Technique(ABC):
         """The technique in words, for results and messages (its name)."""
         return self.name
 
+    def composition(self, layout: str) -> str:
+        """How the technique composes with a layout, in words (for reports).
+
+        Parameters
+        ----------
+        layout : str
+            A layout's registered name.
+
+        Returns
+        -------
+        str
+            Why the technique can or cannot add to what the layout's stratification already
+            does; ``""`` where there is nothing to say.
+        """
+        return ""
+
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))
         return f"{type(self).__name__}({params})"

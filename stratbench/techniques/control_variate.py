@@ -127,6 +127,16 @@ class ControlVariate(Technique):
         rule = self.beta if isinstance(self.beta, str) else "fixed"
         return f"{self.name}({rule})"
 
+    def composition(self, layout):
+        if layout == "independent":
+            return ("removes the share rho^2 of the variance that the controls explain "
+                    "linearly (61.4x on e^x with g = x)")
+        return ("composes with any layout: the layout integrates the residual f - beta . g, "
+                "so it pays as far as the controls follow what the layout leaves (a smooth "
+                "additive control adds little where the layout already integrates additive "
+                "parts well); the fitted beta minimises the variance of independent points, "
+                "not the layout's error")
+
     # -- the point sets -----------------------------------------------------------------
     def _splits(self, n, layout, dim):
         return self.beta != "pilot" or n > self.pilot

@@ -112,6 +112,12 @@ class MultipleImportance(Technique):
     def label(self) -> str:
         return f"{self.name}({self.heuristic}{', one sample' if self.one_sample else ''})"
 
+    def composition(self, layout):
+        return ("each warp's uniforms are stratified by the layout (one-sample: a coordinate "
+                "of the layout picks the warp); the layout keeps its rate where the combined "
+                "integrand f / sum_k c_k p_k is smooth, and the counts per warp must each be "
+                "admissible for it")
+
     # -- the point sets -----------------------------------------------------------------
     def _splits(self, n, layout, dim):
         return self.one_sample or n % sum(self.counts) == 0

@@ -10,8 +10,9 @@
 
 from ...core.errors import ConfigError
 from ...core.strict_yaml import StrictLoader, load_yaml, read_yaml
-from .schema import DEFAULT_WARP, Entry, Experiment, IntegrandEntry, NRange, resolve_ns
+from .schema import DEFAULT_TECHNIQUE, DEFAULT_WARP, Entry, Experiment, IntegrandEntry, NRange, resolve_ns
 from .validate import parse_config
 
-__all__ = ["Experiment", "Entry", "IntegrandEntry", "NRange", "DEFAULT_WARP", "parse_config",
+__all__ = ["Experiment", "Entry", "IntegrandEntry", "NRange", "DEFAULT_WARP", "DEFAULT_TECHNIQUE",
+           "parse_config",
            "load_yaml", "read_yaml", "StrictLoader", "ConfigError", "resolve_ns"]

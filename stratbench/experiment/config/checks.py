@@ -11,6 +11,7 @@ budget is the run's plan (:mod:`stratbench.experiment.preflight`), not the confi
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 from dataclasses import dataclass, field
@@ -20,10 +21,11 @@ import torch
 
 from ... import integrands as _integrands
 from ... import samplers as _samplers
+from ... import techniques as _techniques
 from ... import warps as _warps
 from ...core.registry import Registry, did_you_mean
 from .paths import Problem, key_path, shown
-from .schema import DEFAULT_WARP, Entry, IntegrandEntry, NRange, resolve_ns
+from .schema import DEFAULT_TECHNIQUE, DEFAULT_WARP, Entry, IntegrandEntry, NRange, resolve_ns
 
 
 @dataclass
@@ -38,8 +40,8 @@ class Parts:
         The ``ns`` spec.
     integrands : list of (str, IntegrandEntry)
         ``(key path, entry)`` of each integrand entry that parsed.
-    layouts, warps : list of (str, Entry)
-        The same for the layouts and the top-level warps.
+    layouts, warps, techniques : list of (str, Entry)
+        The same for the layouts, the top-level warps and the techniques.
     dtype : str or None
         ``"float64"`` or ``"float32"``.
     device : str or None
@@ -56,6 +58,7 @@ class Parts:
     integrands: list[tuple[str, IntegrandEntry]] = field(default_factory=list)
     layouts: list[tuple[str, Entry]] = field(default_factory=list)
     warps: list[tuple[str, Entry]] = field(default_factory=list)
+    techniques: list[tuple[str, Entry]] = field(default_factory=list)
     dtype: str | None = "float64"
     device: str | None = "cpu"
     memory_budget: int | None = None
@@ -171,10 +174,12 @@ def _device(device: str, out: _Collector) -> None:
         out.add("device", f"device {device!r} is not available on this machine; use 'cpu'")
 
 
-def _ns_items(spec, base: str, dim: int, sampler) -> list[tuple[str, int, int]]:
-    """``(path, requested, used)`` for the sample counts of one layout in ``dim``."""
+def _ns_items(spec, base: str, dim: int, sampler, technique=None) -> list[tuple[str, int, int]]:
+    """``(path, requested, used)`` for the sample counts of one layout (and technique) in
+    ``dim``."""
     if isinstance(spec, NRange):
-        return [(key_path(base, "max"), req, used) for req, used in resolve_ns(spec, sampler, dim)]
+        return [(key_path(base, "max"), req, used)
+                for req, used in resolve_ns(spec, sampler, dim, technique)]
     return [(key_path(base, k), n, n) for k, n in enumerate(spec)]
 
 
@@ -229,8 +234,33 @@ def _check_integrands(parts: Parts, out: _Collector) -> tuple[list[tuple[int, An
     return built, used_dims
 
 
-def _check_counts(parts: Parts, layouts: dict, dims: set[int], out: _Collector) -> None:
-    """Every layout x dim x n: the layout supports the dim and n is admissible."""
+def _check_techniques(parts: Parts, out: _Collector) -> dict[str, Any]:
+    """Construct every technique: path -> Technique of those that are valid."""
+    built = {}
+    _unique_labels(parts.techniques, out)
+    for path, entry in parts.techniques:
+        if _entry_ok(_techniques.registry, entry, path, out):
+            technique = _construct(lambda e=entry: _techniques.get(e.name, **e.params), entry,
+                                   path, out)
+            if technique is not None:
+                built[path] = technique
+    return built
+
+
+def _check_bindings(techniques: dict, integrands: list, out: _Collector) -> None:
+    """Every technique with every integrand in each dim: its controls and warps fit."""
+    for tpath, technique in techniques.items():
+        for dim, f in integrands:
+            try:
+                copy.copy(technique).bind(f, _warps.get(f.domain.default_warp), dim)
+            except (TypeError, ValueError) as exc:
+                out.add(tpath, f"{exc} (integrand {f.name}, dim {dim})")
+
+
+def _check_counts(parts: Parts, layouts: dict, dims: set[int], out: _Collector,
+                  techniques: dict | None = None) -> None:
+    """Every layout x dim x n (x technique): the layout supports the dim and n is admissible."""
+    techniques = techniques or {None: None}
     for dim in sorted(dims):
         spec = parts.ns.get(dim) if isinstance(parts.ns, dict) else parts.ns
         base = key_path("ns", dim) if isinstance(parts.ns, dict) else "ns"
@@ -242,27 +272,37 @@ def _check_counts(parts: Parts, layouts: dict, dims: set[int], out: _Collector) 
             if sampler.max_dim is not None and dim > sampler.max_dim:
                 out.add(lpath, f"{entry.name} supports dim <= {sampler.max_dim}; got dim {dim}")
                 continue
-            try:
-                items = _ns_items(spec, base, dim, sampler)
-            except (TypeError, ValueError) as exc:
-                out.add(lpath, f"{exc} (dim {dim})")
-                continue
-            where = f"layout {entry.key} ({lpath}), dim {dim}"
-            for npath, _, n in items:
+            for tpath, technique in techniques.items():
+                plain = technique is None or technique.name == DEFAULT_TECHNIQUE
                 try:
-                    sampler.check(n, dim)
-                    if parts.dtype == "float32":
-                        sampler.check_dtype(n, dim, "float32")
+                    items = _ns_items(spec, base, dim, sampler, None if plain else technique)
                 except (TypeError, ValueError) as exc:
-                    out.add(npath, f"{exc}; {where}")
+                    out.add(lpath if plain else tpath, f"{exc} (dim {dim})")
+                    continue
+                where = f"layout {entry.key} ({lpath}), dim {dim}" + \
+                    ("" if plain else f", technique {tpath}")
+                for npath, _, n in items:
+                    try:
+                        if plain:
+                            sampler.check(n, dim)
+                            part_counts = [(sampler, n, dim)]
+                        else:
+                            part_counts = [(p.layout, p.n, p.dim)
+                                           for p in technique.parts(n, sampler, dim)]
+                        if parts.dtype == "float32":
+                            for layout, m, d in part_counts:
+                                layout.check_dtype(m, d, "float32")
+                    except (TypeError, ValueError) as exc:
+                        out.add(npath, f"{exc}; {where}")
 
 
 def check_parts(parts: Parts) -> list[Problem]:
     """Find every semantic problem of the parts of a config that parsed.
 
-    The device must exist on this machine; every layout, integrand (in each of its dims) and
-    warp is constructed; every integrand is paired with each of its warps; every sample count
-    is checked against every layout in every dim that runs.
+    The device must exist on this machine; every layout, integrand (in each of its dims),
+    warp and technique is constructed; every integrand is paired with each of its warps and
+    bound to each technique; every sample count is checked against every layout (and
+    technique) in every dim that runs.
 
     Parameters
     ----------
@@ -278,7 +318,9 @@ def check_parts(parts: Parts) -> list[Problem]:
     if parts.device is not None:
         _device(parts.device, out)
     layouts = _check_layouts(parts, out)
-    _, dims = _check_integrands(parts, out)
+    techniques = _check_techniques(parts, out)
+    built, dims = _check_integrands(parts, out)
+    _check_bindings(techniques, built, out)
     if parts.ns is not None:
-        _check_counts(parts, layouts, dims, out)
+        _check_counts(parts, layouts, dims, out, techniques)
     return out.items

@@ -16,6 +16,8 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Di
                       Field, Strict, Tag, model_validator)
 
 from ...core.domains import DEFAULT_WARP
+#: the technique of a config that names none (the plain estimate)
+DEFAULT_TECHNIQUE = "plain"
 from ...core.params import integral
 from ...core.units import parse_bytes
 
@@ -116,11 +118,13 @@ class NRange(_Strict):
         return sorted({int(round(p)) for p in points} | {self.min, self.max})
 
 
-def resolve_ns(spec: "tuple[int, ...] | NRange", sampler, dim: int) -> list[tuple[int, int]]:
+def resolve_ns(spec: "tuple[int, ...] | NRange", sampler, dim: int,
+               technique=None) -> list[tuple[int, int]]:
     """Resolve a sample-count spec to the counts one layout uses in one dimension.
 
-    A range is rounded to the layout's admissible counts and deduplicated; an explicit list is
-    used as written (validation has checked it is admissible), duplicates dropped.
+    A range is rounded to the layout's admissible counts (the technique's, with one: an
+    antithetic run needs n/2 admissible) and deduplicated; an explicit list is used as
+    written (validation has checked it is admissible), duplicates dropped.
 
     Parameters
     ----------
@@ -130,6 +134,8 @@ def resolve_ns(spec: "tuple[int, ...] | NRange", sampler, dim: int) -> list[tupl
         The layout (its :meth:`~stratbench.samplers.Sampler.round_ns` rounds a range).
     dim : int
         Dimension of the unit cube.
+    technique : Technique, optional
+        The cell's technique (None or ``plain``: the layout's own counts).
 
     Returns
     -------
@@ -137,6 +143,8 @@ def resolve_ns(spec: "tuple[int, ...] | NRange", sampler, dim: int) -> list[tupl
         ``(requested, used)`` pairs, by increasing used n; equal for an explicit list.
     """
     if isinstance(spec, NRange):
+        if technique is not None and technique.name != DEFAULT_TECHNIQUE:
+            return technique.round_ns(spec.values(), sampler, dim)
         return sampler.round_ns(spec.values(), dim)
     return [(n, n) for n in sorted(set(spec))]
 
@@ -271,9 +279,9 @@ class Experiment(_Strict):
         Dimensions every integrand runs in, unless it gives its own.
     ns : tuple of int, NRange or dict
         Sample counts: a list, a range, or a mapping from dim to either.
-    integrands, layouts, warps : tuple of Entry
+    integrands, layouts, warps, techniques : tuple of Entry
         The registry entries crossed into cells (integrands are :class:`IntegrandEntry`);
-        ``warps`` defaults to the domain's uniform warp.
+        ``warps`` defaults to the domain's uniform warp, ``techniques`` to ``plain``.
     dtype : {"float64", "float32"}
         Floating-point type of the points and estimates.
     device : str
@@ -297,6 +305,7 @@ class Experiment(_Strict):
     integrands: Annotated[tuple[IntegrandEntry, ...], Field(min_length=1)]
     layouts: Annotated[tuple[Entry, ...], Field(min_length=1)]
     warps: Annotated[tuple[Entry, ...], Field(min_length=1)] = (Entry(name=DEFAULT_WARP),)
+    techniques: Annotated[tuple[Entry, ...], Field(min_length=1)] = (Entry(name=DEFAULT_TECHNIQUE),)
     dtype: Literal["float64", "float32"] = "float64"
     device: Annotated[str, Strict(), Field(min_length=1)] = "cpu"
     #: bytes; None takes the engine's default (it follows the machine's memory)
@@ -370,4 +379,8 @@ class Experiment(_Strict):
         ]
         data["layouts"] = [e.as_yaml() for e in self.layouts]
         data["warps"] = [e.as_yaml() for e in self.warps]
+        if self.techniques == (Entry(name=DEFAULT_TECHNIQUE),):
+            data.pop("techniques")  # a config without techniques writes back as it was
+        else:
+            data["techniques"] = [e.as_yaml() for e in self.techniques]
         return data

@@ -14,7 +14,7 @@ from ...core.errors import ConfigError
 from ...core.plugins import PluginError, load_plugin
 from .checks import Parts, check_parts
 from .paths import Problem, from_pydantic, key_path
-from .schema import DEFAULT_WARP, UNION_TAGS, Count, Entry, Experiment, IntegrandEntry, NRange
+from .schema import DEFAULT_TECHNIQUE, DEFAULT_WARP, UNION_TAGS, Count, Entry, Experiment, IntegrandEntry, NRange
 
 #: loc elements that are not config keys
 _SKIP = UNION_TAGS | {"params"}
@@ -55,12 +55,14 @@ def _parts(raw: dict, full: Experiment | None) -> Parts:
             integrands=[(key_path("integrands", i), e) for i, e in enumerate(full.integrands)],
             layouts=[(key_path("layouts", i), e) for i, e in enumerate(full.layouts)],
             warps=[(key_path("warps", i), e) for i, e in enumerate(full.warps)],
+            techniques=[(key_path("techniques", i), e) for i, e in enumerate(full.techniques)],
             dtype=full.dtype, device=full.device, memory_budget=full.memory_budget,
         )
     parts = Parts(
         integrands=_entries(raw.get("integrands"), "integrands", IntegrandEntry),
         layouts=_entries(raw.get("layouts"), "layouts", Entry),
         warps=_entries(raw.get("warps", [DEFAULT_WARP]), "warps", Entry),
+        techniques=_entries(raw.get("techniques", [DEFAULT_TECHNIQUE]), "techniques", Entry),
     )
     broken = set()
     for name in ("dims", "ns", "dtype", "device", "memory_budget"):
@@ -126,7 +128,7 @@ def parse_config(raw: Any) -> Experiment:
         is not a mapping, plugins that fail to import, unknown keys, wrong types, non-finite
         numbers, non-positive counts, unknown names, bad parameters, an unavailable device,
         sample counts a layout does not admit, warps that do not map onto an integrand's
-        domain.
+        domain, techniques whose parameters or sample counts do not fit.
     """
     if not isinstance(raw, dict):
         raise ConfigError([("", f"a config must be a mapping of keys to values, got "
