@@ -348,3 +348,29 @@ def test_config_techniques_cross_with_layouts_and_keep_plain_cells_as_they_were(
     assert row["technique"] == "control_variate" and row["technique_label"] == "cv"
     assert "techniques" not in plain_only.to_dict()
     assert parse_config(crossed.to_dict()) == crossed
+
+
+def test_same_point_beta_has_the_leading_order_bias_of_a_regression_estimator():
+    """beta from the trial's own points: bias = -E[eps (g - mu)^2] / (n Var g) + O(1/n^2),
+    eps = f - I - beta* (g - mu) (for e^x and g = x: -8.6e-4 at n = 64, the O(1/n^2) part
+    some 1e-5); the pilot's beta, independent of the points, has none."""
+    beta = BETA_OPTIMAL
+    import numpy as np
+
+    # E[eps (x - 1/2)^2] by Gauss-Legendre (exact to rounding for this smooth integrand)
+    nodes, weights = np.polynomial.legendre.leggauss(40)
+    x = (nodes + 1) / 2
+    eps = np.exp(x) - (E - 1) - beta * (x - 0.5)
+    leading = -float((weights / 2 * eps * (x - 0.5) ** 2).sum()) * 12 / N
+    same = sb.run_trials(exp_x, "independent", dim=1, n=N, trials=10000, seed=4,
+                         technique=sb.techniques.get("control_variate", function=identity_x,
+                                                     mean=0.5, beta="same"))
+    assert abs(same.mean - (E - 1) - leading) <= Z * same.stderr, (same.mean - (E - 1), leading)
+    assert abs(leading) > 2 * Z * same.stderr  # the bias is there to be found
+
+
+def test_mis_takes_warp_objects_and_names():
+    warps = [sb.warps.get("power", alpha=-2.0), "identity"]
+    mis = sb.techniques.get("mis", warps=warps, heuristic="balance")
+    res = sb.run_trials(veach, "sobol", dim=1, n=256, trials=200, seed=0, technique=mis)
+    assert abs(res.mean - 2.0) <= Z * res.stderr
