@@ -19,7 +19,9 @@ from .shards import ShardResult, run_shard, shards_of
 #: columns the experiment adds to :data:`stratbench.analysis.COLUMNS`
 LABEL_COLUMNS = ["cell", "integrand_label", "layout_label", "warp_label", "additive",
                  "expected_slope", "log_power"]
-CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:] + INTERVAL_COLUMNS
+#: the technique's columns (a table without techniques reads as plain throughout)
+TECHNIQUE_COLUMNS = ["technique", "technique_label"]
+CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:] + INTERVAL_COLUMNS + TECHNIQUE_COLUMNS
 
 
 def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResult],
@@ -79,7 +81,8 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
     row.update(cell=cell.id, integrand_label=cell.integrand.key, layout_label=cell.layout.key,
                warp_label=cell.warp.key, additive=additive,
                expected_slope=sampler.theory(f.smoothness, cell.dim, additive),
-               log_power=sampler.log_power(f.smoothness, cell.dim, additive))
+               log_power=sampler.log_power(f.smoothness, cell.dim, additive),
+               technique=cell.technique.name, technique_label=cell.technique.key)
     row.update(interval_columns(estimates, row, experiment.confidence))
     row.update(coverage_columns(estimates, f.exact, experiment.coverage,
                                 cell.seed(experiment.seed)))
