@@ -374,3 +374,17 @@ def test_mis_takes_warp_objects_and_names():
     mis = sb.techniques.get("mis", warps=warps, heuristic="balance")
     res = sb.run_trials(veach, "sobol", dim=1, n=256, trials=200, seed=0, technique=mis)
     assert abs(res.mean - 2.0) <= Z * res.stderr
+
+
+def test_sweep_takes_a_technique_and_its_admissible_counts():
+    """A sweep with a technique rounds each n to the counts the technique admits on the layout
+    and each row is the engine's run of that technique at that n's stream."""
+    from stratbench.core.streams import derive_seed
+    frame = sb.sweep("genz_gaussian", "jittered", dim=2, ns=[16, 64], trials=20, seed=3,
+                     technique="antithetic", diagnose_tails=False)
+    antithetic = sb.techniques.get("antithetic")
+    for n, variance in zip(frame["n"], frame["variance"]):
+        assert antithetic.admits(n, sb.samplers.get("jittered"), 2)
+        run = sb.run_trials("genz_gaussian", "jittered", dim=2, n=n, trials=20,
+                            seed=derive_seed(3, n), technique=antithetic)
+        assert variance == pytest.approx(float(run.estimates.var()), rel=1e-12)

@@ -12,6 +12,7 @@ from ..engine.budget import DEFAULT_MEMORY_BUDGET
 from ..engine.trials import TrialResult, resolve_cell, run_trials
 from ..core.streams import derive_seed
 from .moments import sample_moments
+from ..techniques import resolve as resolve_technique
 from .tails import integrand_tail
 
 COLUMNS = [
@@ -96,6 +97,7 @@ def sweep(
     trials: int,
     seed: int = 0,
     warp=None,
+    technique=None,
     dtype: torch.dtype = torch.float64,
     device: str | torch.device = "cpu",
     memory_budget: int | str | None = DEFAULT_MEMORY_BUDGET,
@@ -129,6 +131,9 @@ def sweep(
         Seed of the sweep; the trials at n use ``derive_seed(seed, n)``.
     warp : str, Warp or None
         Importance density; None takes the integrand domain's uniform warp.
+    technique : str, Technique or None
+        How each trial spends its n evaluations (:mod:`stratbench.techniques`; None is
+        ``plain``); the counts are rounded to those the technique admits on this layout.
     dtype : torch.dtype or {"float64", "float32"}, default torch.float64
         Precision of points and integrand values.
     device : str or torch.device, default "cpu"
@@ -164,13 +169,14 @@ def sweep(
     """
     f, layout, density = resolve_cell(integrand, sampler, warp, dim)
     rows = []
-    pairs = layout.round_ns(ns, dim)
+    method = None if technique is None else resolve_technique(technique)
+    pairs = layout.round_ns(ns, dim) if method is None else method.round_ns(ns, layout, dim)
     total = sum(n for _, n in pairs) * trials
     done = 0
     for requested, n in pairs:
         result = run_trials(
             f, layout, dim=dim, n=n, trials=trials, seed=derive_seed(seed, n), warp=density,
-            dtype=dtype, device=device, memory_budget=memory_budget,
+            technique=method, dtype=dtype, device=device, memory_budget=memory_budget,
             progress=_within(progress, done, total),
         )
         done += n * trials
