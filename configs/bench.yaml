@@ -27,6 +27,27 @@ throughput:              # f(x) = prod cos(x_i) against torch.rand, naive torch,
   tiny_n: 16
   tiny_repeats: 5
 
+generation:              # ns per coordinate of forming one block of sets into a reused buffer
+  dim: 4
+  n: 4096
+  sets: 256              # 256 x 4096 x 4: 33.5 MB of float64, far past the caches
+  repeats: 3             # back-to-back groups per run: the case beside both bounds and its peers
+  runs: 5                # each ratio's median per run; the table gives the five-run range
+  layouts: all
+  variants:              # as throughput's (sobol's default is lms; halton's permute_digits)
+    sobol_none: {name: sobol, scramble: none}
+    sobol_shift: {name: sobol, scramble: shift}
+    sobol_owen: {name: sobol, scramble: owen}
+    sobol_fast_owen: {name: sobol, scramble: fast_owen}
+    halton_owen: {name: halton, scramble: owen}
+  dtypes: [float64, float32]
+  scipy: true            # Sobol, Halton, LatinHypercube: a new seeded engine per set
+  qmcpy: true            # DigitalNetB2 (LMS) and Lattice with replications (the qmcpy extra)
+  torch_sobol: true      # torch.quasirandom.SobolEngine(scramble=True) per set
+  nested_sets: 2         # QMCPy's nested uniform scramble (seconds per set) against sobol owen
+  breakdown_layouts: [all]   # run_trials of f = sum x_i, stage by stage ([all] or labels)
+  breakdown_repeats: 3
+
 growth:                  # seconds against n, trials and dim; power-law exponents (OLS, 95% CI)
   layouts: all
   repeats: 3
@@ -148,6 +169,26 @@ targets:                 # seconds ratios (lower is faster) unless named otherwi
     sobol_fast_owen: 1.5
   tiny_sobol_vs_independent: 2.0   # 10^5 trials of n = 16
   vs_peer: 0.5           # engine / scipy.stats.qmc or numpy counterpart: at least 2x faster
+  generation_vs_write:   # forming a block / fill_ of the same buffer, worst of the runs
+    sobol_none: 3.0
+    sobol_shift: 3.0
+    sobol: 3.0           # lms
+    lattice: 3.0
+    kronecker: 3.0
+    halton: 5.0
+  generation_vs_rng:     # forming a block / uniform_ into the same buffer, worst of the runs
+    sobol_owen: 2.0
+    sobol_fast_owen: 2.0
+    pmj02: 2.0
+    jittered: 1.2
+    latin_hypercube: 1.2
+    padded: 1.2
+  generation_vs_qmcpy: 1.5   # QMCPy (replications) / forming sobol lms and lattice
+  nested_vs_qmcpy: 100.0     # QMCPy's nested uniform scramble / sobol owen
+  float32_not_slower: 1.0    # forming float64 / float32, every layout
+  float32_generation_speedup:
+    independent: 1.3
+    jittered: 1.3
   float32_speedup: 1.4
   float32_relative_difference: 1.0e-6   # tables from before float32 drew its own uniforms
   one_trial_thread_speedup: 1.7

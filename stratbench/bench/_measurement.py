@@ -105,6 +105,32 @@ def paired(cases: Mapping[Any, Callable[[], Any]], pairs, repeats: int, warmup: 
     return times, ratios
 
 
+def grouped(cases: Mapping[Any, Callable[[], Any]], groups, repeats: int, warmup: int = 1):
+    """Time ``groups`` of cases back to back and take ratios within each group.
+
+    ``groups`` is a list of ``(members, pairs)``: each repeat runs every group once, in
+    :func:`rotated` order, its members in order on even repeats and reversed on odd ones, and
+    records ``seconds(a) / seconds(b)`` for each pair ``(a, b)`` of its members (the
+    generalisation of :func:`paired` to a case beside several references: one run of each).
+    Returns ``(times, ratios)`` as :func:`paired` does.
+    """
+    groups = [(tuple(members), list(pairs)) for members, pairs in groups]
+    for _ in range(warmup):
+        for name in cases:
+            cases[name]()
+    times: dict[Any, list[float]] = {name: [] for name in cases}
+    ratios: dict[tuple, list[float]] = {pair: [] for _, pairs in groups for pair in pairs}
+    for r, order in rotated(groups, repeats):
+        for members, pairs in order:
+            measured = {name: time_call(cases[name])
+                        for name in (members if r % 2 == 0 else members[::-1])}
+            for name, value in measured.items():
+                times[name].append(value)
+            for a, b in pairs:
+                ratios[(a, b)].append(measured[a] / measured[b])
+    return times, ratios
+
+
 def median(values) -> float:
     """Median of a non-empty sequence of floats."""
     return float(statistics.median(values))

@@ -23,7 +23,7 @@ from ..experiment.config.schema import Count, Seed, Trials
 #: every default (a checkout's file: without it, a config must give every key)
 SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
-PARTS = ("memory", "streaming", "throughput", "point_cost", "growth", "precision",
+PARTS = ("memory", "streaming", "throughput", "generation", "point_cost", "growth", "precision",
          "efficiency", "discrepancy", "families", "cluster")
 #: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells
 NAMED_ONLY = ("cluster",)
@@ -82,6 +82,12 @@ SECTIONS = {
         dim=Count, n=Count, trials=Count, repeats=Count, warmup=Seed, layouts=Layouts,
         variants=Annotated[dict[str, dict], AfterValidator(_variants)], scipy=bool,
         torch_sobol=bool, tiny_trials=Count, tiny_n=Count, tiny_repeats=Count),
+    "generation": dict(
+        dim=Count, n=Count, sets=Count, repeats=Count, runs=Count, layouts=Layouts,
+        variants=Annotated[dict[str, dict], AfterValidator(_variants)],
+        dtypes=Annotated[list[Literal["float64", "float32"]], Field(min_length=1)],
+        scipy=bool, qmcpy=bool, torch_sobol=bool, nested_sets=Count,
+        breakdown_layouts=list[str], breakdown_repeats=Count),
     "growth": dict(
         layouts=Layouts, repeats=Count, dim=Count, ns=FitPoints, points_per_call=Count, n=Count,
         trials=FitPoints, dims=FitPoints, dim_trials=Count, flag_margin=Positive),
@@ -116,7 +122,11 @@ SECTIONS = {
     "targets": dict(
         layout_vs_independent=Annotated[dict[str, float],
                                         AfterValidator(lambda v: _layouts(list(v)) and v)],
-        variant_vs_independent=dict[str, float], **dict.fromkeys((
+        variant_vs_independent=dict[str, float], generation_vs_write=dict[str, float],
+        generation_vs_rng=dict[str, float], float32_generation_speedup=dict[str, float],
+        **dict.fromkeys(("generation_vs_qmcpy", "nested_vs_qmcpy", "float32_not_slower"),
+                        float),
+        **dict.fromkeys((
             "independent_vs_naive", "independent_vs_raw_rand", "tiny_sobol_vs_independent",
             "vs_peer", "float32_speedup", "float32_relative_difference",
             "discrepancy_vs_scipy", "one_trial_thread_speedup", "cbc_seconds"), float)),
@@ -191,6 +201,8 @@ def load(source: str | Path | dict | None = None) -> BenchConfig:
 QUICK = {
     "throughput": {"dim": 2, "n": 256, "trials": 8, "repeats": 2, "warmup": 0, "tiny_trials": 64,
                    "tiny_repeats": 1},
+    "generation": {"dim": 2, "n": 256, "sets": 4, "repeats": 1, "runs": 2, "nested_sets": 1,
+                   "breakdown_repeats": 1},
     "growth": {"repeats": 1, "ns": [64, 128, 256], "points_per_call": 2**12, "n": 64,
                "trials": [4, 8, 16], "dims": [1, 2, 4], "dim_trials": 8},
     "precision": {"n": 256, "trials": 8, "repeats": 2, "accuracy_n": 2**12,

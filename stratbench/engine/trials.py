@@ -355,6 +355,8 @@ def run_trials(
     chunk_means = torch.empty(trials, plan.chunks, dtype=torch.float64)
     draw_device = device if layout.index_wise else torch.device("cpu")
     shared_keys = _SharedKeys(layout, n, dim, seed, draw_device, plan.chunks)
+    buffers = _UnitBuffers(dtype, device) if draw_device == device and layout.forms_in_place \
+        else None
 
     def run_unit(unit: int) -> int:
         block, chunk = divmod(unit, plan.chunks)
@@ -363,7 +365,9 @@ def run_trials(
         indices = range(first_trial + first, first_trial + first + sets)
         generators = chunk_generators(seed, indices, chunk, draw_device)
         keys = shared_keys.take(block, indices, generators if chunk == 0 else None)
-        u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype).to(device)
+        points = min(n, (chunk + 1) * plan.chunk_points) - chunk * plan.chunk_points
+        out = buffers.take((sets, points, dim)) if buffers is not None else None
+        u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype, out=out).to(device)
         x = density.forward(u)
         values = f(x) if density.is_identity else f(x) * density.weight(u, x)
         values = values.to(torch.float64)
@@ -392,6 +396,22 @@ def run_trials(
         dtype=str(dtype).replace("torch.", ""), exact=f.exact, abs_exact=f.abs_exact,
         block=plan.block, chunks=plan.chunks, workers=plan.workers, peak_bytes=plan.peak_bytes,
     )
+
+
+class _UnitBuffers:
+    """Each worker thread's buffer for its units' points, reused from unit to unit (memory
+    written again instead of fresh pages faulted in); it lives as long as the run."""
+
+    def __init__(self, dtype: torch.dtype, device: torch.device):
+        self.dtype, self.device, self.local = dtype, device, threading.local()
+
+    def take(self, shape: tuple[int, int, int]) -> torch.Tensor:
+        """A contiguous ``shape`` view of the calling thread's buffer (grown when short)."""
+        size = shape[0] * shape[1] * shape[2]
+        flat = getattr(self.local, "flat", None)
+        if flat is None or flat.numel() < size:
+            flat = self.local.flat = torch.empty(size, dtype=self.dtype, device=self.device)
+        return flat[:size].view(shape)
 
 
 class _SharedKeys:

@@ -735,10 +735,14 @@ class Sampler(ABC):
         return self.draw_keys(n, dim, key_generators(seed, trials, device))
 
     def sample_chunk(self, n: int, dim: int, chunk: int, keys: torch.Tensor,
-                     generators: list[torch.Generator], dtype: torch.dtype = torch.float64) -> torch.Tensor:
+                     generators: list[torch.Generator], dtype: torch.dtype = torch.float64,
+                     out: torch.Tensor | None = None) -> torch.Tensor:
         """Chunk ``chunk`` of each set: its points ``[chunk * chunk_points, ...)``.
 
-        A layout that is not index-wise has one chunk, built whole from ``generators``.
+        A layout that is not index-wise has one chunk, built whole from ``generators``. With
+        ``out``, the chunk is written into that buffer (reused by the caller): a layout that
+        forms its points in place (:meth:`_form_into`) writes them there directly, any other
+        is formed as without ``out`` and copied in; the values are the same either way.
 
         Parameters
         ----------
@@ -754,16 +758,21 @@ class Sampler(ABC):
             Set k's stream for this chunk in ``generators[k]``.
         dtype : torch.dtype, default torch.float64
             float64 or float32.
+        out : torch.Tensor, optional
+            A contiguous ``(len(generators), points in the chunk, dim)`` tensor of ``dtype``
+            to write the chunk into.
 
         Returns
         -------
         torch.Tensor
-            ``(len(generators), points in the chunk, dim)`` in ``dtype``, in the open cube.
+            ``(len(generators), points in the chunk, dim)`` in ``dtype``, in the open cube
+            (``out`` itself when given).
 
         Raises
         ------
         StratbenchValueError
-            If ``chunk`` lies outside the set's chunks.
+            If ``chunk`` lies outside the set's chunks, or ``out`` has another shape, dtype
+            or device or is not contiguous.
         """
         size = self.chunk_points(n, dim)
         start, stop = chunk * size, min(n, (chunk + 1) * size)
@@ -771,12 +780,67 @@ class Sampler(ABC):
             raise StratbenchValueError(
                 f"{self.name}: chunk {chunk} is outside the {self.chunk_count(n, dim)} chunks "
                 f"of n={n} in dim {dim}")
+        if out is not None:
+            generators = list(generators)
+            self._check_out(out, (len(generators), stop - start, dim), dtype, generators)
+            if not self._form_into(n, dim, start, stop, keys, generators, out):
+                out.copy_(self.sample_chunk(n, dim, chunk, keys, generators, dtype))
+            return out
         strata, drawn = self._drawing(n, dim, dtype)
         if self.index_wise:
             points = self._sample_range(n, dim, start, stop, keys, list(generators), drawn)
         else:
             points = self._sample_streams(n, dim, list(generators))
         return self._finish(points, (len(generators), stop - start, dim), dtype, strata)
+
+    def _check_out(self, out, shape: tuple[int, ...], dtype: torch.dtype, generators) -> None:
+        """Refuse an ``out`` buffer that is not a contiguous ``shape`` tensor of ``dtype`` on
+        the generators' device (where the chunk is drawn)."""
+        device = generators[0].device if generators else torch.device("cpu")
+        if not isinstance(out, torch.Tensor):
+            raise StratbenchTypeError(f"{self.name}: out must be a torch.Tensor, got "
+                                      f"{type(out).__name__}")
+        problems = [what for what, bad in (
+            (f"shape {shape}", tuple(out.shape) != shape), (f"dtype {dtype}", out.dtype != dtype),
+            (f"device {device}", out.device.type != torch.device(device).type),
+            ("contiguous memory", not out.is_contiguous())) if bad]
+        if problems:
+            raise StratbenchValueError(
+                f"{self.name}: out must have {', '.join(problems)}; got shape "
+                f"{tuple(out.shape)}, {out.dtype} on {out.device}"
+                f"{'' if out.is_contiguous() else ', not contiguous'}")
+
+    @property
+    def forms_in_place(self) -> bool:
+        """Whether the layout writes chunks into a caller's buffer itself (it overrides
+        :meth:`_form_into`); the others are formed whole and copied in."""
+        return type(self)._form_into is not Sampler._form_into
+
+    def _form_into(self, n: int, dim: int, start: int, stop: int, keys, generators: list,
+                   out: torch.Tensor) -> bool:
+        """Write points ``[start, stop)`` of each set, finished (in the open cube, float32
+        rounded into their strata), into ``out``, as :meth:`sample_chunk` forms them.
+
+        The default serves nothing: :meth:`sample_chunk` then forms the chunk and copies it
+        into ``out``. A layout that overrides this must give the same values bit for bit.
+
+        Parameters
+        ----------
+        n, dim, start, stop : int
+            The set's size and dimension, and the chunk's point range.
+        keys : object
+            The sets' keys (:meth:`keys_of`).
+        generators : list of torch.Generator
+            The chunk's streams, one per set.
+        out : torch.Tensor
+            Contiguous ``(len(generators), stop - start, dim)`` in the dtype asked for.
+
+        Returns
+        -------
+        bool
+            Whether ``out`` now holds the chunk.
+        """
+        return False
 
     def sample_range(self, n: int, dim: int, start: int, stop: int, *, seed: int, trials: int = 1,
                      dtype: torch.dtype = torch.float64,
@@ -875,6 +939,17 @@ class Sampler(ABC):
         if float(low) == 0 or float(high) == 1:
             open_unit_interval(points, inplace=True)
         return points
+
+    def _finish_in_place(self, points: torch.Tensor) -> None:
+        """:meth:`_finish` of points already in the dtype asked for, of a layout that declares
+        no strata, in place: checked inside the closed cube, exact 0 or 1 nudged inside."""
+        if points.numel() == 0:
+            return
+        low, high = torch.aminmax(points)
+        if not (float(low) >= 0 and float(high) <= 1):  # NaN fails both
+            self._raise_outside(points)
+        if float(low) == 0 or float(high) == 1:
+            open_unit_interval(points, inplace=True)
 
     def _raise_outside(self, points: torch.Tensor) -> None:
         """Raise naming the first point outside [0, 1] (or NaN)."""

@@ -32,7 +32,8 @@ def uniform_streams(generators: list[torch.Generator], *shape: int) -> torch.Ten
 
 
 def uniform_range(generators: list[torch.Generator], rows: int, cols: int,
-                  dtype: torch.dtype = torch.float64) -> torch.Tensor:
+                  dtype: torch.dtype = torch.float64, out: torch.Tensor | None = None
+                  ) -> torch.Tensor:
     """Uniforms in ``dtype``, drawn natively (float32 from float32 draws), one set per generator.
 
     Parameters
@@ -45,15 +46,18 @@ def uniform_range(generators: list[torch.Generator], rows: int, cols: int,
         Coordinates per point.
     dtype : torch.dtype, default torch.float64
         float64 or float32.
+    out : torch.Tensor, optional
+        A contiguous ``(len(generators), rows, cols)`` tensor of ``dtype`` to draw into.
 
     Returns
     -------
     torch.Tensor
         ``(len(generators), rows, cols)`` in [0, 1) on the generators' device, set k from
-        ``generators[k]``.
+        ``generators[k]`` (``out`` itself when given).
     """
     device = generators[0].device
-    out = torch.empty(len(generators), rows, cols, dtype=dtype, device=device)
+    if out is None:
+        out = torch.empty(len(generators), rows, cols, dtype=dtype, device=device)
     for row, generator in zip(out, generators):
         torch.rand((rows, cols), generator=generator, dtype=dtype, device=device, out=row)
     return out

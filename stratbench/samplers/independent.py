@@ -33,3 +33,8 @@ class Independent(Sampler):
 
     def _sample_range(self, n, dim, start, stop, keys, generators, dtype):
         return uniform_range(generators, stop - start, dim, dtype)
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The uniforms drawn straight into ``out``, then finished there."""
+        self._finish_in_place(uniform_range(generators, stop - start, dim, out.dtype, out))
+        return True

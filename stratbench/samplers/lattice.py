@@ -255,6 +255,15 @@ class Lattice(ShiftedSets, Sampler):
     def whole_base(self, n: int, dim: int) -> torch.Tensor:
         return _rule(tuple(int(v) for v in self.generating_vector(dim) % n), n)
 
+    def folds(self):
+        """Whether the tent map follows the wrap (``periodize="tent"``).
+
+        Returns
+        -------
+        bool
+        """
+        return self.periodize == "tent"
+
     def shifted(self, base: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
         x = super().shifted(base, shifts)
         return tent(x) if self.periodize == "tent" else x

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from . import in_place
 from .base import RandomizedSets
 from .cell_points import uniform_streams
 from .digital import point_range
@@ -95,6 +96,29 @@ class ShiftedSets(RandomizedSets):
             return self.shifted(self.whole_base(n, dim), shifts)
         return self.shifted(self.base_points(torch.arange(start, stop, dtype=torch.int64), n, dim),
                             shifts)
+
+    def folds(self) -> bool | None:
+        """Whether :meth:`shifted` applies the tent map after the wrap, for the in-place loop.
+
+        Returns
+        -------
+        bool or None
+            False for the plain wrap; None where a subclass's :meth:`shifted` does something
+            else (its sets are then formed by :meth:`shifted` and copied).
+        """
+        return False if type(self).shifted is ShiftedSets.shifted else None
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The shifted points straight into ``out`` (:func:`~stratbench.samplers.in_place.
+        shifted_into`), from the same base points."""
+        tent = self.folds()
+        if tent is None or not in_place.served(out) or keys.dtype != torch.float64:
+            return False
+        base = self.whole_base(n, dim) if (start, stop) == (0, n) else \
+            self.base_points(torch.arange(start, stop, dtype=torch.int64), n, dim)
+        in_place.shifted_into(base, keys, tent, in_place.cell_counts(self.strata(n, dim), dim,
+                                                                     out.dtype), out, self.name)
+        return True
 
     def whole_base(self, n: int, dim: int) -> torch.Tensor:
         """The n unshifted points of the set.

@@ -9,7 +9,7 @@ import torch
 from torch.quasirandom import SobolEngine
 
 from ..core.params import choice
-from . import compiled, digital, rates
+from . import compiled, digital, in_place, rates
 from .base import RandomizedSets, Sampler, Stratification
 
 #: digits of the index and of each direction number in torch's table
@@ -414,6 +414,30 @@ class Sobol(PowerOfTwoCounts, RandomizedSets, Sampler):
         raw = digital.index_words(reversed_columns, start, stop)
         return digital.integers_to_unit(digital.fast_owen_scramble(
             raw, words[:, :, 0], words[:, :, 1], digits=digital.DIGITS))
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """none, shift and lms straight into ``out`` (:func:`~stratbench.samplers.in_place.
+        gray_into`); unscrambled sets are all alike, so the first is formed and copied."""
+        if self.scramble not in ("none", "shift", "lms") or not in_place.served(out):
+            return False
+        m = n.bit_length() - 1
+        counts = in_place.cell_counts(self.strata(n, dim), dim, out.dtype)
+        columns = direction_words(dim, m)
+        if self.scramble == "none":
+            low = digital.logical_shift_right(columns, digital.WORD - INDEX_DIGITS)[None]
+            in_place.gray_into(low, digital.gray_word(low, start), start, INDEX_DIGITS, OFFSET,
+                               counts, out[:1], self.name)
+            out[1:].copy_(out[:1].expand(out.shape[0] - 1, -1, -1))
+            return True
+        words, sets = keys.words, out.shape[0]
+        shift = words[:, :, 0] & digital.high_mask(digital.DIGITS)
+        columns = digital.linear_scramble_columns(columns, words[:, :, 1:], INDEX_DIGITS) \
+            if self.scramble == "lms" else columns[None]
+        drop = digital.WORD - digital.DIGITS
+        low = digital.logical_shift_right(columns, drop)
+        first = digital.gray_word(low, start, digital.logical_shift_right(shift, drop), sets)
+        in_place.gray_into(low, first, start, digital.DIGITS, 0.0, counts, out, self.name)
+        return True
 
     def key_bytes(self, n, dim):
         """The randomization's words, and Owen's flip table of 2^min(m, 24) words per

@@ -1,0 +1,293 @@
+"""Compiled loops that form finished points straight into an output buffer.
+
+:meth:`Sampler.sample_chunk(..., out=buffer) <stratbench.samplers.base.Sampler.sample_chunk>`
+writes a chunk into memory the caller reuses, with no temporary the size of the chunk. A
+layout serves it through its own ``_form_into``; those of the digital nets (Sobol' without a
+scramble, with a digital shift or with the linear matrix scramble) and of the shifted sets
+(lattice rules, Kronecker sequences) run the loops here, which compute, bit for bit, what
+their torch operations and :meth:`~stratbench.samplers.base.Sampler._finish` compute: the
+same float64 operations in the same order, then, for float32, the rounding of
+:func:`~stratbench.samplers.strata.round_into_strata` (nearest float32, one step back
+towards the float64 value where that left one of the coordinate's declared cells) and the
+open-cube nudge of exact 0 or 1 (:func:`~stratbench.core.numerics.open_unit_interval`). The
+tests compare both paths on every layout served.
+
+:func:`over_sets` cuts a batch of sets into contiguous slices, one per torch thread: the loops
+release the GIL, so the slices run side by side (inside the engine's worker threads, which
+run with one torch thread each, a call stays on its own thread).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import torch
+
+from .compiled import _inlined, _loop, _lowest_set_bit, _uint64, enabled, numba
+from .strata import Stratification, axis_counts
+
+#: below this many coordinates a call stays on the calling thread (a slice's hand-off costs
+#: tens of microseconds)
+SPLIT_COORDINATES = 2**16
+
+_POOL: list[ThreadPoolExecutor] = []
+_POOL_LOCK = threading.Lock()
+
+
+def served(out: torch.Tensor) -> bool:
+    """Whether the loops here can write into ``out``.
+
+    Parameters
+    ----------
+    out : torch.Tensor
+        The caller's buffer.
+
+    Returns
+    -------
+    bool
+        True when the compiled loops serve CPU tensors (:func:`compiled.enabled
+        <stratbench.samplers.compiled.enabled>`) and ``out`` is a contiguous CPU float64 or
+        float32 tensor.
+    """
+    return (numba is not None and enabled(out) and out.is_contiguous()
+            and out.dtype in (torch.float64, torch.float32))
+
+
+def _pool() -> ThreadPoolExecutor:
+    with _POOL_LOCK:
+        if not _POOL:
+            _POOL.append(ThreadPoolExecutor(max_workers=max(1, (os.cpu_count() or 1) - 1),
+                                            thread_name_prefix="stratbench-in-place"))
+        return _POOL[0]
+
+
+def over_sets(run, sets: int, coordinates: int) -> None:
+    """Call ``run(lo, hi)`` on contiguous slices of ``range(sets)``, one per torch thread.
+
+    Parameters
+    ----------
+    run : callable
+        ``run(lo, hi)`` forms sets ``lo .. hi - 1`` (a compiled loop that releases the GIL).
+    sets : int
+        Sets in the batch.
+    coordinates : int
+        Coordinates in the batch: below :data:`SPLIT_COORDINATES` (or on one torch thread)
+        everything runs on the calling thread.
+    """
+    parts = min(torch.get_num_threads(), sets)
+    if parts <= 1 or coordinates < SPLIT_COORDINATES:
+        run(0, sets)
+        return
+    bounds = [sets * k // parts for k in range(parts + 1)]
+    futures = [_pool().submit(run, lo, hi) for lo, hi in zip(bounds[1:-1], bounds[2:])]
+    run(bounds[0], bounds[1])
+    for future in futures:
+        future.result()
+
+
+def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> np.ndarray:
+    """Each axis's finest declared cell counts, for the float32 rounding of the loops.
+
+    Parameters
+    ----------
+    strata : list of Stratification
+        The layout's declared partitions at ``(n, dim)``.
+    dim : int
+        Dimension of the cube.
+    dtype : torch.dtype
+        The output's dtype: float64 needs no rounding (no counts).
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 ``(dim, k)``, row d the counts of axis d (:func:`axis_counts`), 0-padded.
+    """
+    per_axis = axis_counts(strata) if dtype == torch.float32 else {}
+    width = max((len(c) for c in per_axis.values()), default=0)
+    table = np.zeros((dim, max(width, 1)), dtype=np.int64)
+    for axis, counts in per_axis.items():
+        table[axis, :len(counts)] = counts
+    return table
+
+
+#: the open cube's bounds in float64 and float32 (open_unit_interval's)
+_TINY64, _HIGH64 = torch.finfo(torch.float64).tiny, 1.0 - torch.finfo(torch.float64).eps / 2
+_TINY32 = np.float32(torch.finfo(torch.float32).tiny)
+_HIGH32 = np.float32(1.0 - torch.finfo(torch.float32).eps / 2)
+_ZERO32, _ONE32 = np.float32(0.0), np.float32(1.0)
+
+
+@_inlined
+def _finished64(v):  # pragma: no cover - compiled
+    """A float64 coordinate in [0, 1] nudged into the open cube."""
+    if v == 0.0:
+        return _TINY64
+    if v == 1.0:
+        return _HIGH64
+    return v
+
+
+@_inlined
+def _off_cells(r, v, counts):  # pragma: no cover - compiled
+    """Whether the float32 ``r`` left one of float64 ``v``'s cells of ``counts`` (0: none)."""
+    for c in counts:
+        if c > 0 and math.floor(np.float64(r) * c) != math.floor(v * c):
+            return True
+    return False
+
+
+@_inlined
+def _finished32(v, counts):  # pragma: no cover - compiled
+    """A float64 coordinate in [0, 1] as float32 in its cells of ``counts``, in the open cube
+    (NaN where no float32 value lies in its cells: the caller raises)."""
+    r = np.float32(v)
+    if _off_cells(r, v, counts):
+        r = np.nextafter(r, _ZERO32 if np.float64(r) > v else _ONE32)
+        if _off_cells(r, v, counts):
+            return np.float32(np.nan)
+    if r == _ZERO32:
+        return _TINY32
+    if r == _ONE32:
+        return _HIGH32
+    return r
+
+
+@_loop
+def _gray_into(columns, first, start, scale, offset, counts, single, out):  # pragma: no cover
+    """Sets of a Gray-code net: word * scale + offset, finished into ``out``."""
+    sets, count, dim = out.shape
+    shared = columns.shape[0] == 1
+    words = np.empty(dim, np.uint64)
+    bad = 0
+    for s in range(sets):
+        c = 0 if shared else s
+        words[:] = first[s]
+        for i in range(count):
+            if i:
+                column = columns[c, _lowest_set_bit(start + i)]
+                for d in range(dim):
+                    words[d] ^= column[d]
+            for d in range(dim):
+                v = float(np.int64(words[d])) * scale + offset
+                if single:
+                    r = _finished32(v, counts[d])
+                    bad += r != r
+                    out[s, i, d] = r
+                else:
+                    out[s, i, d] = _finished64(v)
+    return bad
+
+
+@_loop
+def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover - compiled
+    """frac(base + shift) of each set (then the tent), finished into ``out``."""
+    sets, count, dim = out.shape
+    bad = 0
+    for s in range(sets):
+        for i in range(count):
+            for d in range(dim):
+                v = base[i, d] + shifts[s, d]
+                if v >= 1.0:
+                    v -= 1.0
+                if tent:
+                    v = 1.0 - abs(v * 2.0 - 1.0)
+                if single:
+                    r = _finished32(v, counts[d])
+                    bad += r != r
+                    out[s, i, d] = r
+                else:
+                    out[s, i, d] = _finished64(v)
+    return bad
+
+
+def _raise_if_unrounded(bad: int, name: str) -> None:
+    if bad:
+        raise ValueError(f"{name}: {bad} coordinates have a cell that holds no float32 value")
+
+
+def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: int,
+              offset: float, counts: np.ndarray, out: torch.Tensor, name: str) -> None:
+    """Points ``[start, start + count)`` of a digital net, ``word * 2^-digits + offset``,
+    finished into ``out`` (as :func:`compiled.gray_unit
+    <stratbench.samplers.compiled.gray_unit>` and the base class's finishing compute them).
+
+    Parameters
+    ----------
+    columns : torch.Tensor
+        int64 ``(1 or sets, dim, m)``: the generator columns, their kept digits only.
+    first : torch.Tensor
+        int64 ``(sets, dim)``: the word of point ``start`` (``start + count <= 2^m``).
+    start : int
+        The first point's index.
+    digits : int
+        Digits of each word (the scale is 2^-digits).
+    offset : float
+        Added to every coordinate before finishing.
+    counts : numpy.ndarray
+        :func:`cell_counts` of the layout's strata in ``out``'s dtype.
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous, float64 or float32 (:func:`served`).
+    name : str
+        The layout, for messages.
+
+    Raises
+    ------
+    ValueError
+        If a float32 coordinate's cell holds no float32 value.
+    """
+    by_column = _uint64(columns.transpose(1, 2).contiguous())
+    first_words = _uint64(first.contiguous())
+    shared = columns.shape[0] == 1
+    target, single = out.numpy(), out.dtype == torch.float32
+
+    def run(lo, hi):
+        _raise_if_unrounded(_gray_into(by_column if shared else by_column[lo:hi],
+                                       first_words[lo:hi], start, 2.0**-digits, offset, counts,
+                                       single, target[lo:hi]), name)
+
+    over_sets(run, out.shape[0], out.numel())
+
+
+def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: np.ndarray,
+                 out: torch.Tensor, name: str) -> None:
+    """``frac(base + shift)`` (then the tent map, if asked) of each set, finished into
+    ``out``, as :meth:`ShiftedSets.shifted
+    <stratbench.samplers.shifted.ShiftedSets.shifted>` and the base class compute it.
+
+    Parameters
+    ----------
+    base : torch.Tensor
+        float64 ``(count, dim)`` in [0, 1): the unshifted points.
+    shifts : torch.Tensor
+        float64 ``(sets, dim)`` in [0, 1).
+    tent : bool
+        Apply the tent map ``1 - |2x - 1|`` after the wrap.
+    counts : numpy.ndarray
+        :func:`cell_counts` of the layout's strata in ``out``'s dtype.
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous, float64 or float32 (:func:`served`).
+    name : str
+        The layout, for messages.
+
+    Raises
+    ------
+    ValueError
+        If a float32 coordinate's cell holds no float32 value.
+    """
+    points = base.contiguous().numpy()
+    offsets = shifts.contiguous().numpy()
+    target, single = out.numpy(), out.dtype == torch.float32
+
+    def run(lo, hi):
+        _raise_if_unrounded(_shifted_into(points, offsets[lo:hi], bool(tent), counts,
+                                          single, target[lo:hi]), name)
+
+    over_sets(run, out.shape[0], out.numel())
+
+
+__all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into",
+           "shifted_into"]
