@@ -259,8 +259,8 @@ def test_report_and_manifest(bench_dir):
     manifest = json.loads((bench_dir / "manifest.json").read_text())
     for key in ("torch", "numpy", "scipy", "torch_threads", "machine", "date", "config"):
         assert manifest[key] is not None
-    assert set(manifest["parts"]) == {"throughput", "point_cost", "growth", "precision",
-                                      "efficiency", "discrepancy", "families"}
+    assert set(manifest["parts"]) == {"throughput", "generation", "point_cost", "growth",
+                                      "precision", "efficiency", "discrepancy", "families"}
     stored, limits = load(bench_dir), manifest["config"]["targets"]
     checks = [c for part in PARTS.values() if part.targets for c in part.targets(stored, limits)]
     assert checks and all(c.passed in (True, False, None) for c in checks)

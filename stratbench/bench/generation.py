@@ -41,7 +41,18 @@ NESTED, NESTED_OURS = "qmcpy:DigitalNetB2 NUS", "sobol_owen"
 
 
 def cheap_sum(x: torch.Tensor) -> torch.Tensor:
-    """The breakdown's integrand f(x) = sum_i x_i: its cost is one pass over the points."""
+    """The breakdown's integrand f(x) = sum_i x_i: its cost is one pass over the points.
+
+    Parameters
+    ----------
+    x : torch.Tensor
+        Points ``(..., dim)``.
+
+    Returns
+    -------
+    torch.Tensor
+        ``(...)``: the sum of each point's coordinates.
+    """
     return x.sum(-1)
 
 
@@ -54,15 +65,27 @@ def _layouts(cfg) -> dict:
     return found
 
 
-def _former(sampler, n, dim, sets, seed, dtype, buffer):
+def _synchronize(device: torch.device) -> None:
+    backend = getattr(torch, device.type, None) if device.type != "cpu" else None
+    if hasattr(backend, "synchronize"):
+        backend.synchronize()
+
+
+def _former(sampler, n, dim, sets, seed, dtype, buffer, device=torch.device("cpu")):
     """A case: chunk 0 of ``sets`` sets formed as the engine forms a block, keys included,
-    into ``buffer`` (the trials' streams are seeded once, outside the timing)."""
-    streams = chunk_generators(seed, range(sets), 0)
+    into ``buffer`` (the trials' streams are seeded once, outside the timing). An index-wise
+    layout draws on ``device`` (``buffer`` lives there); another on the CPU, copied over."""
+    draw = device if sampler.index_wise else torch.device("cpu")
+    streams = chunk_generators(seed, range(sets), 0, draw)
     trials = range(sets)
+    if buffer.device.type != draw.type:
+        buffer = torch.empty(buffer.shape, dtype=buffer.dtype, device=draw)
 
     def case():
-        keys = sampler.keys_of(n, dim, seed, trials, "cpu", streams)
-        return sampler.sample_chunk(n, dim, 0, keys, streams, dtype, out=buffer)
+        keys = sampler.keys_of(n, dim, seed, trials, draw, streams)
+        points = sampler.sample_chunk(n, dim, 0, keys, streams, dtype, out=buffer).to(device)
+        _synchronize(device)
+        return points
     return case
 
 
@@ -117,13 +140,18 @@ def _generation(cfg, context) -> pd.DataFrame:
     used = {label: layout.round_n(cfg.n, dim) for label, layout in layouts.items()}
     points = {label: layouts[label].chunk_points(used[label], dim) for label in layouts}
     width = max(points.values())
-    buffers = {bits: torch.empty(sets, width, dim, dtype=DTYPES[bits]) for bits in cfg.dtypes}
-    bound = torch.Generator().manual_seed(seed)
+    device = context.device
+    flat = {bits: torch.empty(sets * width * dim, dtype=DTYPES[bits], device=device)
+            for bits in cfg.dtypes}
+    buffers = {bits: lambda size, bits=bits: flat[bits][:sets * size * dim].view(sets, size, dim)
+               for bits in cfg.dtypes}
+    bound = torch.Generator(device=device).manual_seed(seed)
     cases, groups, meta = {}, [], {}
     for bits, buffer in buffers.items():
-        view = buffer[:, :cfg.n]
-        cases[(FILL, bits)] = lambda view=view: view.fill_(0.5)
-        cases[(RAND, bits)] = lambda view=view: view.uniform_(generator=bound)
+        view = buffer(cfg.n)
+        cases[(FILL, bits)] = lambda view=view: (view.fill_(0.5), _synchronize(device))
+        cases[(RAND, bits)] = lambda view=view: (view.uniform_(generator=bound),
+                                                 _synchronize(device))
         meta[(FILL, bits)] = meta[(RAND, bits)] = cfg.n
     peers = _peers(cfg, seed, used.get("sobol", samplers.get("sobol").round_n(cfg.n, dim)))
     nested = peers.pop(NESTED, None)
@@ -131,8 +159,9 @@ def _generation(cfg, context) -> pd.DataFrame:
         members, pairs = [], []
         for bits, buffer in buffers.items():
             key = (label, bits)
-            view = buffer[:, :points[label]]
-            cases[key] = _former(layout, used[label], dim, sets, seed, DTYPES[bits], view)
+            view = buffer(points[label])
+            cases[key] = _former(layout, used[label], dim, sets, seed, DTYPES[bits], view,
+                                 device)
             meta[key] = points[label]
             members += [(FILL, bits), key, (RAND, bits)]
             pairs += [(key, (FILL, bits)), (key, (RAND, bits))]
@@ -186,9 +215,10 @@ def _nested(cfg, context, layouts, used, nested) -> list[dict]:
     if NESTED_OURS not in layouts:
         return []
     sets, dim = cfg.nested_sets, cfg.dim
-    buffer = torch.empty(sets, used[NESTED_OURS], dim, dtype=torch.float64)
+    buffer = torch.empty(sets, used[NESTED_OURS], dim, dtype=torch.float64,
+                         device=context.device)
     ours = _former(layouts[NESTED_OURS], used[NESTED_OURS], dim, sets, context.seed,
-                   torch.float64, buffer)
+                   torch.float64, buffer, context.device)
     per_run, seconds = [], []
     for run in range(cfg.runs):
         context.say(f"generation: nested uniform scramble, run {run + 1} of {cfg.runs}")
@@ -254,7 +284,8 @@ def _breakdown(cfg, context) -> pd.DataFrame:
         context.say(f"generation: breakdown, {label}")
 
         def engine(layout=layout, n=n):
-            return run_trials(cheap_sum, layout, dim=dim, n=n, trials=trials, seed=seed)
+            return run_trials(cheap_sum, layout, dim=dim, n=n, trials=trials, seed=seed,
+                              device=context.device)
         result = engine()
         many, one, stages = [], [], []
         try:
@@ -262,11 +293,14 @@ def _breakdown(cfg, context) -> pd.DataFrame:
                 many.append(engine().seconds)
                 torch.set_num_threads(1)
                 one.append(engine().seconds)
-                stages.append(_stages(layout, n, dim, trials, seed, result.block))
+                if context.device.type == "cpu":  # the replay times the CPU's unit loop
+                    stages.append(_stages(layout, n, dim, trials, seed, result.block))
                 torch.set_num_threads(threads)
         finally:
             torch.set_num_threads(threads)
-        stage = {name: median([s[name] for s in stages]) for name in stages[0]}
+        stage = {name: median([s[name] for s in stages]) if stages else math.nan
+                 for name in ("streams", "keys", "generation", "integrand", "reduction",
+                              "fresh_memory")}
         timed = sum(stage[name] for name in ("streams", "keys", "generation", "integrand",
                                              "reduction"))
         rows.append({"layout": label, "dim": dim, "n": n, "trials": trials,
@@ -384,10 +418,11 @@ PART = Part("generation", "Forming points against memory", (FILE, BREAKDOWN), _m
         "trials' streams, the keys, forming into the reused buffer, f, the reduction (float64 "
         "row sums, the finiteness check, the copy out); `other` is the one-thread call less "
         "those (planning, threads, tables); `fresh memory` what allocating and first touching "
-        "a new buffer per unit would add (what the reused buffer saves)."),
+        "a new buffer per unit would add (what the reused buffer saves); the replay runs on "
+        "the CPU only."),
         {"layout": "layout", "block": "block", "units": "units", "in_place": "in place",
          "engine_ms": "engine ms", "engine_one_thread_ms": "1 thread ms",
          "streams_ms": "streams", "keys_ms": "keys", "generation_ms": "generation",
          "integrand_ms": "integrand", "reduction_ms": "reduction", "other_ms": "other",
          "fresh_memory_ms": "fresh memory", "generation_share": "generation share"})),
-    _targets)
+    _targets, on_device=True)

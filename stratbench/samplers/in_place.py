@@ -89,8 +89,8 @@ def over_sets(run, sets: int, coordinates: int) -> None:
         future.result()
 
 
-def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> np.ndarray:
-    """Each axis's finest declared cell counts, for the float32 rounding of the loops.
+def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> np.ndarray | None:
+    """Each axis's finest declared cell count, for the float32 rounding of the loops.
 
     Parameters
     ----------
@@ -99,18 +99,20 @@ def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> n
     dim : int
         Dimension of the cube.
     dtype : torch.dtype
-        The output's dtype: float64 needs no rounding (no counts).
+        The output's dtype: float64 needs no rounding (all 0).
 
     Returns
     -------
-    numpy.ndarray
-        int64 ``(dim, k)``, row d the counts of axis d (:func:`axis_counts`), 0-padded.
+    numpy.ndarray or None
+        float64 ``(dim,)``: axis d's count (:func:`axis_counts`; 0: none), or None where an
+        axis has several counts none of which refines the others (the loops take one).
     """
     per_axis = axis_counts(strata) if dtype == torch.float32 else {}
-    width = max((len(c) for c in per_axis.values()), default=0)
-    table = np.zeros((dim, max(width, 1)), dtype=np.int64)
-    for axis, counts in per_axis.items():
-        table[axis, :len(counts)] = counts
+    if any(len(counts) > 1 for counts in per_axis.values()):
+        return None
+    table = np.zeros(dim, dtype=np.float64)
+    for axis, (count,) in per_axis.items():
+        table[axis] = count
     return table
 
 
@@ -132,71 +134,83 @@ def _finished64(v):  # pragma: no cover - compiled
 
 
 @_inlined
-def _off_cells(r, v, counts):  # pragma: no cover - compiled
-    """Whether the float32 ``r`` left one of float64 ``v``'s cells of ``counts`` (0: none)."""
-    for c in counts:
-        if c > 0 and math.floor(np.float64(r) * c) != math.floor(v * c):
-            return True
-    return False
+def _off_cell(r, v, c):  # pragma: no cover - compiled
+    """Whether the float32 ``r`` left float64 ``v``'s cell of ``c`` cells (c = 0: none)."""
+    if c == 0.0:
+        return False
+    k = math.floor(v * c)
+    x = np.float64(r) * c
+    return (x < k) | (x >= k + 1.0)
 
 
 @_inlined
-def _finished32(v, counts):  # pragma: no cover - compiled
-    """A float64 coordinate in [0, 1] as float32 in its cells of ``counts``, in the open cube
-    (NaN where no float32 value lies in its cells: the caller raises)."""
+def _finished32(v, c):  # pragma: no cover - compiled
+    """A float64 coordinate in [0, 1] as float32 in its cell of ``c`` cells (0: none), in
+    the open cube; NaN where no float32 value lies in its cell (the caller raises)."""
     r = np.float32(v)
-    if _off_cells(r, v, counts):
+    if _off_cell(r, v, c):  # rare: rounding crossed a cell edge
         r = np.nextafter(r, _ZERO32 if np.float64(r) > v else _ONE32)
-        if _off_cells(r, v, counts):
-            return np.float32(np.nan)
-    if r == _ZERO32:
-        return _TINY32
-    if r == _ONE32:
-        return _HIGH32
+        if _off_cell(r, v, c):
+            r = np.float32(np.nan)
+    if r == _ZERO32 or r == _ONE32:  # rare
+        r = _TINY32 if r == _ZERO32 else _HIGH32
     return r
 
 
 @_loop
-def _gray_into(columns, first, start, scale, offset, counts, single, out):  # pragma: no cover
-    """Sets of a Gray-code net: word * scale + offset, finished into ``out``."""
+def _step_columns(start, count, m, out):  # pragma: no cover - compiled
+    """``out[i]``: the Gray-code column point start + i steps by (its lowest set bit); point
+    start steps by column m, the zero column the callers append."""
+    if count:
+        out[0] = m
+    for i in range(1, count):
+        out[i] = _lowest_set_bit(start + i)
+
+
+@_loop
+def _gray_into(columns, first, steps, scale, offset, counts, single, out):  # pragma: no cover
+    """Sets of a Gray-code net: word * scale + offset, finished into ``out``; one dimension
+    at a time, its word in a register, the columns' steps shared by every set."""
     sets, count, dim = out.shape
     shared = columns.shape[0] == 1
-    words = np.empty(dim, np.uint64)
     bad = 0
     for s in range(sets):
         c = 0 if shared else s
-        words[:] = first[s]
-        for i in range(count):
-            if i:
-                column = columns[c, _lowest_set_bit(start + i)]
-                for d in range(dim):
-                    words[d] ^= column[d]
-            for d in range(dim):
-                v = float(np.int64(words[d])) * scale + offset
-                if single:
-                    r = _finished32(v, counts[d])
+        for d in range(dim):
+            w = first[s, d]
+            column = columns[c, :, d]
+            counted = counts[d]
+            if single:
+                for i in range(count):
+                    w ^= column[steps[i]]
+                    r = _finished32(float(np.int64(w)) * scale + offset, counted)
                     bad += r != r
                     out[s, i, d] = r
-                else:
-                    out[s, i, d] = _finished64(v)
+            else:
+                for i in range(count):
+                    w ^= column[steps[i]]
+                    out[s, i, d] = _finished64(float(np.int64(w)) * scale + offset)
     return bad
 
 
 @_loop
 def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover - compiled
-    """frac(base + shift) of each set (then the tent), finished into ``out``."""
+    """frac(base + shift) of each set (then the tent), finished into ``out``; one dimension
+    at a time."""
     sets, count, dim = out.shape
     bad = 0
     for s in range(sets):
-        for i in range(count):
-            for d in range(dim):
-                v = base[i, d] + shifts[s, d]
+        for d in range(dim):
+            shift = shifts[s, d]
+            counted = counts[d]
+            for i in range(count):
+                v = base[i, d] + shift
                 if v >= 1.0:
                     v -= 1.0
                 if tent:
                     v = 1.0 - abs(v * 2.0 - 1.0)
                 if single:
-                    r = _finished32(v, counts[d])
+                    r = _finished32(v, counted)
                     bad += r != r
                     out[s, i, d] = r
                 else:
@@ -228,7 +242,7 @@ def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: in
     offset : float
         Added to every coordinate before finishing.
     counts : numpy.ndarray
-        :func:`cell_counts` of the layout's strata in ``out``'s dtype.
+        :func:`cell_counts` of the layout's strata in ``out``'s dtype (not None).
     out : torch.Tensor
         ``(sets, count, dim)``, contiguous, float64 or float32 (:func:`served`).
     name : str
@@ -239,14 +253,17 @@ def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: in
     ValueError
         If a float32 coordinate's cell holds no float32 value.
     """
-    by_column = _uint64(columns.transpose(1, 2).contiguous())
+    zero = torch.zeros(*columns.shape[:2], 1, dtype=torch.int64)
+    by_column = _uint64(torch.cat([columns, zero], dim=2).transpose(1, 2).contiguous())
     first_words = _uint64(first.contiguous())
     shared = columns.shape[0] == 1
     target, single = out.numpy(), out.dtype == torch.float32
+    steps = np.zeros(out.shape[1], dtype=np.int64)
+    _step_columns(start, out.shape[1], columns.shape[2], steps)
 
     def run(lo, hi):
         _raise_if_unrounded(_gray_into(by_column if shared else by_column[lo:hi],
-                                       first_words[lo:hi], start, 2.0**-digits, offset, counts,
+                                       first_words[lo:hi], steps, 2.0**-digits, offset, counts,
                                        single, target[lo:hi]), name)
 
     over_sets(run, out.shape[0], out.numel())
@@ -267,7 +284,7 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
     tent : bool
         Apply the tent map ``1 - |2x - 1|`` after the wrap.
     counts : numpy.ndarray
-        :func:`cell_counts` of the layout's strata in ``out``'s dtype.
+        :func:`cell_counts` of the layout's strata in ``out``'s dtype (not None).
     out : torch.Tensor
         ``(sets, count, dim)``, contiguous, float64 or float32 (:func:`served`).
     name : str

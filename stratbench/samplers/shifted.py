@@ -114,10 +114,12 @@ class ShiftedSets(RandomizedSets):
         tent = self.folds()
         if tent is None or not in_place.served(out) or keys.dtype != torch.float64:
             return False
+        counts = in_place.cell_counts(self.strata(n, dim), dim, out.dtype)
+        if counts is None:
+            return False
         base = self.whole_base(n, dim) if (start, stop) == (0, n) else \
             self.base_points(torch.arange(start, stop, dtype=torch.int64), n, dim)
-        in_place.shifted_into(base, keys, tent, in_place.cell_counts(self.strata(n, dim), dim,
-                                                                     out.dtype), out, self.name)
+        in_place.shifted_into(base, keys, tent, counts, out, self.name)
         return True
 
     def whole_base(self, n: int, dim: int) -> torch.Tensor:

@@ -422,6 +422,8 @@ class Sobol(PowerOfTwoCounts, RandomizedSets, Sampler):
             return False
         m = n.bit_length() - 1
         counts = in_place.cell_counts(self.strata(n, dim), dim, out.dtype)
+        if counts is None:
+            return False
         columns = direction_words(dim, m)
         if self.scramble == "none":
             low = digital.logical_shift_right(columns, digital.WORD - INDEX_DIGITS)[None]

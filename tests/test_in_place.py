@@ -1,0 +1,96 @@
+"""sample_chunk(..., out=buffer): the in-place loops give the reference points bit for bit."""
+
+import numpy as np
+import pytest
+import torch
+
+import stratbench as sb
+from stratbench.core.errors import StratbenchValueError
+from stratbench.core.numerics import open_unit_interval
+from stratbench.core.streams import chunk_generators
+from stratbench.samplers import compiled, in_place
+from stratbench.samplers.strata import round_into_strata
+
+pytestmark = pytest.mark.skipif(compiled.numba is None, reason="the loops need numba")
+
+SERVED = [("sobol", {"scramble": "none"}), ("sobol", {"scramble": "shift"}), ("sobol", {}),
+          ("lattice", {}), ("lattice", {"periodize": "tent"}), ("kronecker", {}),
+          ("independent", {})]
+SHAPES = [(1, 2**19, 1), (2, 2**12, 3), (3, 64, 3), (4, 1024, 4)]  # dim 1: two chunks
+
+
+def _chunk(layout, n, dim, chunk, sets, dtype, out=None):
+    streams = chunk_generators(11, range(sets), chunk)
+    keys = layout.keys_of(n, dim, 11, range(sets), "cpu", chunk_generators(11, range(sets), 0))
+    return layout.sample_chunk(n, dim, chunk, keys, streams, dtype, out=out)
+
+
+@pytest.mark.parametrize("name, params", SERVED)
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_in_place_points_are_the_reference_points(name, params, dtype):
+    layout = sb.samplers.get(name, **params)
+    assert layout.forms_in_place
+    for dim, n, sets in SHAPES:
+        n = layout.round_n(n, dim)
+        for chunk in range(layout.chunk_count(n, dim)):
+            reference = _chunk(layout, n, dim, chunk, sets, dtype)
+            buffer = torch.full(reference.shape, 7.0, dtype=dtype)  # stale values must go
+            got = _chunk(layout, n, dim, chunk, sets, dtype, out=buffer)
+            assert got.data_ptr() == buffer.data_ptr()
+            assert torch.equal(got, reference), (name, params, dim, n, chunk, dtype)
+            with compiled.using(compiled.TORCH):  # the torch path formed and copied in
+                assert torch.equal(_chunk(layout, n, dim, chunk, sets, dtype,
+                                          out=torch.empty_like(buffer)), reference)
+
+
+def test_a_layout_without_its_own_loop_is_copied_in():
+    layout = sb.samplers.get("jittered")
+    assert not layout.forms_in_place
+    reference = _chunk(layout, 64, 2, 0, 3, torch.float32)
+    assert torch.equal(_chunk(layout, 64, 2, 0, 3, torch.float32,
+                              out=torch.empty(3, 64, 2, dtype=torch.float32)), reference)
+
+
+def test_float32_rounding_keeps_each_point_in_its_cells():
+    """Points placed within 1e-9 of cell edges k/n (either side): the loop's float32 values
+    are round_into_strata's, nudged into the open cube, and a wrong shift is caught."""
+    layout, n, dim = sb.samplers.get("lattice"), 1000, 2
+    base = layout.whole_base(n, dim)
+    edges = torch.tensor([[0.25, 0.5], [0.999, 0.001]], dtype=torch.float64)
+    shifts = torch.cat([(edges + side * 1e-9 - base[7]).remainder(1.0)
+                        for side in (-1.0, 1.0)])
+    strata = layout.strata(n, dim)
+    reference = open_unit_interval(round_into_strata(layout.shifted(base, shifts), strata,
+                                                     torch.float32))
+    out = torch.empty(len(shifts), n, dim, dtype=torch.float32)
+    counts = in_place.cell_counts(strata, dim, torch.float32)
+    in_place.shifted_into(base, shifts, False, counts, out, "lattice")
+    assert torch.equal(out, reference)
+    in_place.shifted_into(base, shifts + 2e-9, False, counts, out, "lattice")
+    assert not torch.equal(out, reference)
+
+
+def test_engine_estimates_do_not_depend_on_the_buffers():
+    for name in ("sobol", "lattice", "independent"):
+        run = lambda: sb.run_trials(lambda x: x.sum(-1), name, dim=3, n=1024, trials=40,
+                                    seed=5, dtype=torch.float32).estimates
+        with compiled.using(compiled.TORCH):
+            reference = run()
+        assert torch.equal(run(), reference), name
+
+
+@pytest.mark.parametrize("bad, words", [
+    (torch.empty(2, 64, 3), "shape"), (torch.empty(3, 64, 2, dtype=torch.float32), "dtype"),
+    (torch.empty(3, 2, 64).transpose(1, 2), "contiguous")])
+def test_a_wrong_buffer_is_refused_by_name(bad, words):
+    with pytest.raises(StratbenchValueError, match=f"out must have .*{words}"):
+        _chunk(sb.samplers.get("sobol"), 64, 2, 0, 3, torch.float64, out=bad)
+
+
+def test_over_sets_covers_every_set_once():
+    seen = np.zeros(37, dtype=np.int64)
+
+    def run(lo, hi):
+        seen[lo:hi] += 1
+    in_place.over_sets(run, 37, 2**20)
+    assert (seen == 1).all()
