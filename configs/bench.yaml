@@ -31,15 +31,14 @@ generation:              # ns per coordinate of forming one block of sets into a
   dim: 4
   n: 4096
   sets: 256              # 256 x 4096 x 4: 33.5 MB of float64, far past the caches
-  repeats: 3             # back-to-back groups per run: the case beside both bounds and its peers
+  repeats: 2             # back-to-back groups per run: the case beside both bounds and its peers
   runs: 5                # each ratio's median per run; the table gives the five-run range
   layouts: all
-  variants:              # as throughput's (sobol's default is lms; halton's permute_digits)
+  variants:              # sobol's other scrambles (its default is lms)
     sobol_none: {name: sobol, scramble: none}
     sobol_shift: {name: sobol, scramble: shift}
     sobol_owen: {name: sobol, scramble: owen}
     sobol_fast_owen: {name: sobol, scramble: fast_owen}
-    halton_owen: {name: halton, scramble: owen}
   dtypes: [float64, float32]
   scipy: true            # Sobol, Halton, LatinHypercube: a new seeded engine per set
   qmcpy: true            # DigitalNetB2 (LMS) and Lattice with replications (the qmcpy extra)
