@@ -43,12 +43,22 @@ def test_in_place_points_are_the_reference_points(name, params, dtype):
                                           out=torch.empty_like(buffer)), reference)
 
 
-def test_a_layout_without_its_own_loop_is_copied_in():
-    layout = sb.samplers.get("jittered")
-    assert not layout.forms_in_place
-    reference = _chunk(layout, 64, 2, 0, 3, torch.float32)
-    assert torch.equal(_chunk(layout, 64, 2, 0, 3, torch.float32,
-                              out=torch.empty(3, 64, 2, dtype=torch.float32)), reference)
+OTHERS = [name for name in sb.samplers.buildable() if name not in ("poisson_disk", "from_file")
+          and not sb.samplers.get(name).forms_in_place] + ["sobol:owen", "sobol:fast_owen"]
+
+
+@pytest.mark.parametrize("name", OTHERS)
+def test_a_layout_without_its_own_loop_is_rounded_or_copied_in(name):
+    """float64 sets rounded into their strata straight into a float32 buffer (one compiled
+    pass), or copied: the points are the reference's either way."""
+    name, _, scramble = name.partition(":")
+    layout = sb.samplers.get(name, **({"scramble": scramble} if scramble else {}))
+    for dim, n in ((2, 256), (3, 512)):
+        n = layout.round_n(n, dim)
+        for dtype in (torch.float64, torch.float32):
+            reference = _chunk(layout, n, dim, 0, 3, dtype)
+            got = _chunk(layout, n, dim, 0, 3, dtype, out=torch.full_like(reference, 7.0))
+            assert torch.equal(got, reference), (name, dim, n, dtype)
 
 
 def test_float32_rounding_keeps_each_point_in_its_cells():
@@ -94,3 +104,19 @@ def test_over_sets_covers_every_set_once():
         seen[lo:hi] += 1
     in_place.over_sets(run, 37, 2**20)
     assert (seen == 1).all()
+
+
+def test_round_into_takes_several_counts_per_axis():
+    """Cells of 3 and of 4 on one axis (neither refines the other), points 1e-9 either side
+    of their edges: the one-pass rounding is round_into_strata's, in the open cube."""
+    from stratbench.samplers.strata import Stratification
+
+    strata = [Stratification((0,), (3,), 1), Stratification((0,), (4,), 1),
+              Stratification((1,), (5,), 1)]
+    edges = torch.tensor([1 / 3, 2 / 3, 0.25, 0.75, 0.2, 0.0, 1.0], dtype=torch.float64)
+    x = torch.cat([edges - 1e-9, edges + 1e-9, edges]).clamp(0.0, 1.0)
+    points = torch.stack([x, x.flip(0)], dim=-1)[None]
+    reference = open_unit_interval(round_into_strata(points, strata, torch.float32))
+    out = torch.empty_like(points, dtype=torch.float32)
+    in_place.round_into(points, strata, out, "test")
+    assert torch.equal(out, reference)

@@ -81,7 +81,7 @@ from ..core.errors import (InadmissibleSampleCount, LayoutOutputError, OutsideUn
 from ..core.numerics import open_unit_interval
 from ..core.params import count
 from ..core.params import dtype as as_dtype
-from . import rates
+from . import in_place, rates
 from .strata import FLOAT32_CELLS, Stratification, finest_count, round_into_strata
 
 
@@ -784,7 +784,7 @@ class Sampler(ABC):
             generators = list(generators)
             self._check_out(out, (len(generators), stop - start, dim), dtype, generators)
             if not self._form_into(n, dim, start, stop, keys, generators, out):
-                out.copy_(self.sample_chunk(n, dim, chunk, keys, generators, dtype))
+                self._formed_into(n, dim, start, stop, keys, generators, out)
             return out
         strata, drawn = self._drawing(n, dim, dtype)
         if self.index_wise:
@@ -792,6 +792,24 @@ class Sampler(ABC):
         else:
             points = self._sample_streams(n, dim, list(generators))
         return self._finish(points, (len(generators), stop - start, dim), dtype, strata)
+
+    def _formed_into(self, n, dim, start, stop, keys, generators, out) -> None:
+        """A chunk formed as without ``out``, finished into ``out``: float32 points that
+        are rounded from float64 ones go straight into it (one compiled pass), the others
+        are copied."""
+        strata, drawn = self._drawing(n, dim, out.dtype)
+        if self.index_wise:
+            points = self._sample_range(n, dim, start, stop, keys, generators, drawn)
+        else:
+            points = self._sample_streams(n, dim, generators)
+        if strata and points.dtype == torch.float64 and in_place.served(out) and \
+                tuple(points.shape) == tuple(out.shape) and points.numel():
+            low, high = torch.aminmax(points)
+            if not (float(low) >= 0 and float(high) <= 1):  # NaN fails both
+                self._raise_outside(points)
+            in_place.round_into(points, strata, out, self.name)
+            return
+        out.copy_(self._finish(points, tuple(out.shape), out.dtype, strata))
 
     def _check_out(self, out, shape: tuple[int, ...], dtype: torch.dtype, generators) -> None:
         """Refuse an ``out`` buffer that is not a contiguous ``shape`` tensor of ``dtype`` on

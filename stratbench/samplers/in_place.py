@@ -218,6 +218,82 @@ def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover 
     return bad
 
 
+@_loop
+def _rounded_into(points, counts, out):  # pragma: no cover - compiled
+    """float64 points (flat, ``dim`` innermost) as float32 in their cells, into ``out``."""
+    dim = counts.shape[0]
+    bad = 0
+    for j in range(points.shape[0]):
+        r = _finished32(points[j], counts[j % dim])
+        bad += r != r
+        out[j] = r
+    return bad
+
+
+@_loop
+def _rounded_into_many(points, counts, out):  # pragma: no cover - compiled
+    """:func:`_rounded_into` where an axis has several counts (``counts`` ``(dim, k)``,
+    0-padded): the nudge is tried once, as in round_into_strata."""
+    dim = counts.shape[0]
+    bad = 0
+    for j in range(points.shape[0]):
+        v = points[j]
+        row = counts[j % dim]
+        r = np.float32(v)
+        for attempt in range(2):
+            off = False
+            for k in range(row.shape[0]):
+                off = off or _off_cell(r, v, row[k])
+            if not off:
+                break
+            if attempt:
+                r = np.float32(np.nan)
+            else:
+                r = np.nextafter(r, _ZERO32 if np.float64(r) > v else _ONE32)
+        bad += r != r
+        if r == _ZERO32 or r == _ONE32:
+            r = _TINY32 if r == _ZERO32 else _HIGH32
+        out[j] = r
+    return bad
+
+
+def round_into(points: torch.Tensor, strata: list[Stratification], out: torch.Tensor,
+               name: str) -> None:
+    """float64 points in [0, 1] as float32 into ``out``, each coordinate kept in its cells
+    of the declared partitions and exact 0 or 1 nudged into the open cube: what
+    :func:`~stratbench.samplers.strata.round_into_strata` and the base class's finishing
+    compute, in one pass.
+
+    Parameters
+    ----------
+    points : torch.Tensor
+        float64 ``(..., dim)`` in the closed cube (checked by the caller).
+    strata : list of Stratification
+        The layout's declared partitions.
+    out : torch.Tensor
+        float32 of ``points``' shape, contiguous (:func:`served`).
+    name : str
+        The layout, for messages.
+
+    Raises
+    ------
+    ValueError
+        If a coordinate's cells hold no float32 value.
+    """
+    dim = points.shape[-1]
+    per_axis = axis_counts(strata)
+    width = max((len(c) for c in per_axis.values()), default=1)
+    counts = np.zeros((dim, width), dtype=np.float64)
+    for axis, values in per_axis.items():
+        counts[axis, :len(values)] = values
+    source = points.contiguous().view(-1).numpy()
+    target = out.view(-1).numpy()
+    if width == 1:
+        _raise_if_unrounded(_rounded_into(source, counts[:, 0].copy(), target), name)
+    else:
+        _raise_if_unrounded(_rounded_into_many(source, counts, target), name)
+
+
 def _raise_if_unrounded(bad: int, name: str) -> None:
     if bad:
         raise ValueError(f"{name}: {bad} coordinates have a cell that holds no float32 value")
@@ -306,5 +382,5 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
     over_sets(run, out.shape[0], out.numel())
 
 
-__all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into",
+__all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into", "round_into",
            "shifted_into"]
