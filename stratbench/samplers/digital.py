@@ -18,7 +18,7 @@ import torch
 from ..core.errors import StratbenchValueError
 from ..core.hash_constants import (BIT_REVERSAL_STAGES, GOLDEN_RATIO_64, LAINE_KARRAS_MULTIPLIERS,
                                    SPLITMIX64_MULTIPLIERS, SPLITMIX64_SHIFTS)
-from . import compiled
+from . import compiled, in_place
 from .words32 import from_int32, int32_word, to_int32
 
 #: digits of a float64 coordinate in [0, 1)
@@ -396,6 +396,8 @@ def linear_scramble_columns(columns: torch.Tensor, words: torch.Tensor, index_di
     below = torch.tensor([(1 << (WORD - 1 - q)) - 1 for q in range(index_digits)], dtype=torch.int64)
     diagonal = torch.tensor([digit_bit(q) for q in range(index_digits)], dtype=torch.int64)
     matrix = (words & below & high_mask(DIGITS)) | diagonal  # (sets, dim, q): column q's word
+    if compiled.enabled(columns, matrix):  # one compiled loop, the same words
+        return in_place.picked_xor(columns, matrix, _DIGIT_SHIFTS[:index_digits])
     # over GF(2) the scrambled column j is the XOR of the matrix columns q whose digit q is set
     # in column j: masked matrix columns XOR-reduced, _FOLD index digits at a time (the
     # temporaries stay _FOLD times the result)

@@ -294,6 +294,48 @@ def round_into(points: torch.Tensor, strata: list[Stratification], out: torch.Te
         _raise_if_unrounded(_rounded_into_many(source, counts, target), name)
 
 
+@_loop
+def _picked_xor(columns, matrix, shifts, out):  # pragma: no cover - compiled
+    """out[s, d, j] = XOR of matrix[s, d, q] over the digits q set in columns[d, j]."""
+    sets, dim, digits = matrix.shape
+    for s in range(sets):
+        for d in range(dim):
+            for j in range(columns.shape[1]):
+                c = columns[d, j]
+                acc = np.uint64(0)
+                for q in range(digits):
+                    if (c >> shifts[q]) & np.uint64(1):
+                        acc ^= matrix[s, d, q]
+                out[s, d, j] = acc
+
+
+def picked_xor(columns: torch.Tensor, matrix: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
+    """Each set's generator columns times its GF(2) matrix: column j of set s and dimension
+    d is the XOR of the matrix columns ``matrix[s, d, q]`` whose digit q (bit ``shifts[q]``)
+    is set in ``columns[d, j]`` (what :func:`~stratbench.samplers.digital.
+    linear_scramble_columns` XOR-reduces; XOR is associative, so the words are the same).
+
+    Parameters
+    ----------
+    columns : torch.Tensor
+        int64 ``(dim, m)``.
+    matrix : torch.Tensor
+        int64 ``(sets, dim, q)``: the matrices' columns.
+    shifts : torch.Tensor
+        int64 ``(q,)``: the bit of each digit q.
+
+    Returns
+    -------
+    torch.Tensor
+        int64 ``(sets, dim, m)``.
+    """
+    sets, dim, _ = matrix.shape
+    out = torch.empty(sets, dim, columns.shape[1], dtype=torch.int64)
+    _picked_xor(_uint64(columns.contiguous()), _uint64(matrix.contiguous()),
+                _uint64(shifts.contiguous()), _uint64(out))
+    return out
+
+
 def _raise_if_unrounded(bad: int, name: str) -> None:
     if bad:
         raise ValueError(f"{name}: {bad} coordinates have a cell that holds no float32 value")
@@ -383,4 +425,5 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
 
 
 __all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into", "round_into",
+           "picked_xor",
            "shifted_into"]
