@@ -355,8 +355,8 @@ def run_trials(
     chunk_means = torch.empty(trials, plan.chunks, dtype=torch.float64)
     draw_device = device if layout.index_wise else torch.device("cpu")
     shared_keys = _SharedKeys(layout, n, dim, seed, draw_device, plan.chunks)
-    buffers = _UnitBuffers(dtype, device) if draw_device == device and (
-        layout.forms_in_place or dtype == torch.float32) else None
+    buffers = _UnitBuffers(dtype, device) if device.type == draw_device.type == "cpu" and (
+        layout.forms_in_place or dtype == torch.float32) else None  # the CPU loops write into it
 
     def run_unit(unit: int) -> int:
         block, chunk = divmod(unit, plan.chunks)
