@@ -419,6 +419,8 @@ def _run_part(method, index, part, plan, f, density, dim, n, trials, seed, first
     draw_device = device if layout.index_wise else torch.device("cpu")
     shared_keys = _SharedKeys(layout, part.n, part.dim, seed, draw_device, plan.chunks)
     lock = threading.Lock()
+    buffers = _UnitBuffers(dtype, device) if device.type == draw_device.type == "cpu" and (
+        layout.forms_in_place or dtype == torch.float32) else None  # the CPU loops write into it
 
     def run_unit(unit: int) -> int:
         block, chunk = divmod(unit, plan.chunks)
@@ -427,7 +429,10 @@ def _run_part(method, index, part, plan, f, density, dim, n, trials, seed, first
         indices = range(first_trial + first, first_trial + first + sets)
         generators = chunk_generators(seed, indices, chunk, draw_device)
         keys = shared_keys.take(block, indices, generators if chunk == 0 else None)
-        u = layout.sample_chunk(part.n, part.dim, chunk, keys, generators, dtype).to(device)
+        length = min(part.n, (chunk + 1) * plan.chunk_points) - chunk * plan.chunk_points
+        out = buffers.take((sets, length, part.dim)) if buffers is not None else None
+        u = layout.sample_chunk(part.n, part.dim, chunk, keys, generators, dtype,
+                                out=out).to(device)
         values, x = method.statistics(index, f, density, u)  # (rows, m, s)
         values = values.transpose(1, 2)  # (rows, s, m)
         rows, stats, points = values.shape
@@ -454,6 +459,22 @@ def _run_part(method, index, part, plan, f, density, dim, n, trials, seed, first
     stats = table.shape[-1]
     combined = row_sums((table * weights[:, None]).transpose(1, 2).reshape(trials * stats, -1))
     return combined.reshape(trials, stats)
+
+
+class _UnitBuffers:
+    """Each worker thread's buffer for its units' points, reused from unit to unit (memory
+    written again instead of fresh pages faulted in); it lives as long as the run."""
+
+    def __init__(self, dtype: torch.dtype, device: torch.device):
+        self.dtype, self.device, self.local = dtype, device, threading.local()
+
+    def take(self, shape: tuple[int, int, int]) -> torch.Tensor:
+        """A contiguous ``shape`` view of the calling thread's buffer (grown when short)."""
+        size = shape[0] * shape[1] * shape[2]
+        flat = getattr(self.local, "flat", None)
+        if flat is None or flat.numel() < size:
+            flat = self.local.flat = torch.empty(size, dtype=self.dtype, device=self.device)
+        return flat[:size].view(shape)
 
 
 class _SharedKeys:
