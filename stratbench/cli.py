@@ -2,11 +2,12 @@
 
 Subcommands: ``run CONFIG [--out DIR] [--force | --resume] [--workers N | --scheduler ADDRESS]
 [--quiet]``, ``validate CONFIG``, ``list``,
-``report DIR``, ``points LAYOUT --out FILE`` and ``bench`` (:mod:`stratbench.bench`). Exit status 0 on success, 2 for a bad config or bad arguments (the message
+``report DIR``, ``points LAYOUT --out FILE``, ``compare LAYOUT ... [--suite quick|standard]``
+(:mod:`stratbench.compare`) and ``bench`` (:mod:`stratbench.bench`). Exit status 0 on success, 2 for a bad config or bad arguments (the message
 names the key), 1 for a failure while running, 130 when interrupted (Ctrl-C; finished cells
 are kept, ``--resume`` completes the run).
 
-At start-up the command sets the C allocator for long runs
+At start-up the command (but for the quick ``list``) sets the C allocator for long runs
 (:func:`stratbench.engine.allocator.return_large_blocks_to_the_os`: a process-wide setting the
 library itself never makes).
 
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import inspect
+import importlib.util
 import os
 import sys
 import traceback
@@ -27,13 +28,13 @@ from typing import Callable
 
 from .core.errors import ConfigError, ResultsError, UsageError
 from .core.plugins import PluginError, load_plugins
-from .engine.allocator import return_large_blocks_to_the_os
-from .experiment.executors import DEFAULT_SHARD_SECONDS, ExecutorError
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 #: where ``run`` writes without ``--out``: untracked, so a run never dirties a checkout (the
 #: shipped results under ``results/<name>/`` are written with ``--out`` on purpose)
 LOCAL_RESULTS = Path("results") / "local"
+#: subcommands that answer at once: no torch import, no allocator setting
+QUICK_COMMANDS = ("list",)
 #: set to print the traceback of a failure while running
 DEBUG_ENV = "STRATBENCH_DEBUG"
 
@@ -42,7 +43,19 @@ def _say(message: str) -> None:
     print(message, file=sys.stderr)
 
 
+def _usage_errors() -> tuple[type[Exception], ...]:
+    """The errors that mean a bad config, directory, setting, plugin or argument (exit 2);
+    an executor's own is among them once its module is loaded (only it raises one)."""
+    errors = [ConfigError, ResultsError, UsageError, PluginError]
+    executors = sys.modules.get("stratbench.experiment.shard_sizes")
+    if executors is not None:
+        errors.append(executors.ExecutorError)
+    return tuple(errors)
+
+
 def _add_run(parser: argparse.ArgumentParser) -> None:
+    from .experiment.shard_sizes import DEFAULT_SHARD_SECONDS
+
     parser.add_argument("config", help="experiment config (YAML)")
     parser.add_argument("--out", metavar="DIR",
                         help=f"result directory (default: {LOCAL_RESULTS}/<experiment name>/, "
@@ -86,6 +99,8 @@ def _dask_client(args: argparse.Namespace, experiment):
         raise UsageError(f"--workers and --scheduler need Dask ({exc}); install the extra: "
                          f"pip install 'stratbench[dask]'") from None
     if args.workers:
+        from .engine.allocator import return_large_blocks_to_the_os
+
         threads = args.threads_per_worker or experiment.threads or 1
         with dask_executor.local_cluster(args.workers, threads,
                                          oversubscribe=args.oversubscribe) as client:
@@ -140,16 +155,6 @@ def _validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _signature(params: dict[str, inspect.Parameter], hidden: tuple[str, ...] = ()) -> str:
-    shown = []
-    for name, param in params.items():
-        if name in hidden:
-            continue
-        default = "" if param.default is inspect.Parameter.empty else f"={param.default!r}"
-        shown.append(f"{name}{default}")
-    return ", ".join(shown)
-
-
 def _add_list(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--theory", action="store_true",
                         help="print the theory table: each layout's expected variance slopes, "
@@ -157,26 +162,16 @@ def _add_list(parser: argparse.ArgumentParser) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from . import integrands, samplers, warps
+    """Built-ins from the static index (no torch import); with plugins, the live registries."""
+    from . import catalog
 
     if args.theory:
         from .analysis.theory import theory_table
 
         print(theory_table())
         return EXIT_OK
-
-    sections = (("layouts", samplers.registry, ()), ("integrands", integrands.registry, ("dim",)),
-                ("warps", warps.registry, ()))
-    for title, registry, hidden in sections:
-        print(f"{title}:")
-        for name in registry.names():
-            print(f"  {name}({_signature(registry.parameters(name), hidden)})")
-            summary = registry.summary(name)
-            if summary:
-                print(f"      {summary}")
-        if title == "warps":
-            print("  default\n      each integrand's own domain's uniform warp (the default)")
-        print()
+    print(catalog.format_catalog(catalog.live_catalog() if args.plugin
+                                 else catalog.static_catalog()))
     return EXIT_OK
 
 
@@ -213,16 +208,28 @@ def _points():
     return points
 
 
-def _bench() -> dict:
-    """The ``bench`` subcommand of :mod:`stratbench.bench`, where that package is present."""
-    try:
-        from . import bench
-    except ImportError:
-        return {}
-    return {"bench": (bench.HELP, bench.add_arguments, bench.run)}
+def _bench_module():
+    from . import bench
+
+    return bench
 
 
-SUBCOMMANDS.update(_bench())
+if importlib.util.find_spec("stratbench.bench") is not None:  # where that package is present
+    SUBCOMMANDS["bench"] = (
+        "measure engine speed against the RNG bound, peer libraries and error",
+        lambda parser: _bench_module().add_arguments(parser),
+        lambda args: _bench_module().run(args))
+
+
+def _compare():
+    from . import compare
+
+    return compare
+
+
+SUBCOMMANDS["compare"] = (
+    "run a comparison suite with your layouts beside the baselines; write a leaderboard",
+    lambda parser: _compare().add_arguments(parser), lambda args: _compare().run(args))
 
 
 def _regenerate():
@@ -236,8 +243,37 @@ SUBCOMMANDS["regenerate"] = (
     lambda parser: _regenerate().add_arguments(parser), lambda args: _regenerate().run(args))
 
 
-def build_parser() -> argparse.ArgumentParser:
+def command_of(argv: list[str]) -> str | None:
+    """The subcommand an argument list names: its first word that is one, else None.
+
+    Parameters
+    ----------
+    argv : list of str
+        The arguments after the program name.
+
+    Returns
+    -------
+    str or None
+        A name of :data:`SUBCOMMANDS`, or None (``stratbench --help``, a typo).
+    """
+    for word in argv:
+        if word in SUBCOMMANDS:
+            return word
+        if not word.startswith("-"):
+            return None
+    return None
+
+
+def build_parser(only: str | None = "") -> argparse.ArgumentParser:
     """Build the argument parser of the ``stratbench`` command.
+
+    Parameters
+    ----------
+    only : str or None, default ""
+        ``""``: every subcommand with all its options; a subcommand's name: that one with its
+        options, the others by name and help only; None: every one by name and help only.
+        A subcommand's options may import heavy modules (torch, the layouts), so ``main``
+        builds those of the command it runs alone and ``stratbench --help`` none.
 
     Returns
     -------
@@ -251,7 +287,8 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (help_text, add_arguments, handler) in SUBCOMMANDS.items():
         sub = commands.add_parser(name, help=help_text, description=help_text)
-        add_arguments(sub)
+        if only == "" or only == name:
+            add_arguments(sub)
         sub.add_argument("--plugin", action="append", default=[], metavar="MODULE",
                          help="import MODULE (a module name or a .py path) first, so that the "
                               "layouts, integrands and warps it registers can be used; repeatable")
@@ -277,12 +314,16 @@ def main(argv: list[str] | None = None) -> int:
         setting, plugin or argument, 1 for a failure while running, 130 when interrupted.
         Bad arguments make argparse exit with status 2 itself.
     """
-    args = build_parser().parse_args(argv)  # exits with status 2 on bad arguments
-    return_large_blocks_to_the_os()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(command_of(argv)).parse_args(argv)  # exits 2 on bad arguments
+    if args.command not in QUICK_COMMANDS:
+        from .engine.allocator import return_large_blocks_to_the_os  # imports torch
+
+        return_large_blocks_to_the_os()
     try:
         load_plugins(args.plugin)
         return args.handler(args)
-    except (ConfigError, ResultsError, ExecutorError, UsageError, PluginError) as exc:
+    except _usage_errors() as exc:
         _say(f"stratbench {args.command}: {exc}")
         return EXIT_USAGE
     except KeyboardInterrupt:

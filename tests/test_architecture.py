@@ -21,8 +21,10 @@ LAYERS = [
     ("stratbench.report",),
     ("stratbench.pipeline",),
     ("stratbench.bench",),
-    ("stratbench.conformance", "stratbench.testing", "stratbench.selfcheck"),
-    ("stratbench.points", "stratbench.regenerate"),
+    ("stratbench.conformance", "stratbench.testing", "stratbench.selfcheck",
+     "stratbench.adapters"),
+    ("stratbench.points", "stratbench.regenerate", "stratbench.compare", "stratbench.catalog",
+     "stratbench.catalog_index"),
     ("stratbench.cli", "stratbench.__main__"),
     ("stratbench",),
 ]

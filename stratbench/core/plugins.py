@@ -51,7 +51,7 @@ def _import(name: str) -> ModuleType:
         sys.path.remove("")
 
 
-def load_plugin(spec: str) -> ModuleType:
+def load_plugin(spec: str, base: Path | None = None) -> ModuleType:
     """Import a plugin once and return its module.
 
     Parameters
@@ -61,6 +61,9 @@ def load_plugin(spec: str) -> ModuleType:
         too) or a path to a ``.py`` file (any spec ending in ``.py`` or holding a path
         separator). A file is imported under a name derived from its resolved path, so
         loading it again returns the same module.
+    base : pathlib.Path, optional
+        The folder a relative ``.py`` path is found in (a config's own folder); default the
+        current directory.
 
     Returns
     -------
@@ -77,15 +80,23 @@ def load_plugin(spec: str) -> ModuleType:
         raise PluginError(f"a plugin is a module name or a .py path, got {spec!r}")
     try:
         if spec.endswith(".py") or "/" in spec or "\\" in spec:
-            path = Path(spec)
+            path = Path(spec).expanduser()
+            where = "the config's folder" if base is not None else "the current directory"
+            if not path.is_absolute():
+                path = (Path(base) if base is not None else Path.cwd()) / path
             if not path.is_file():
-                raise PluginError(f"plugin file {spec!r} does not exist")
+                looked = (f" (looked for {str(path.resolve())!r}"
+                          + ("" if Path(spec).is_absolute() else f", relative to {where}")
+                          + ")")
+                raise PluginError(f"plugin file {spec!r} does not exist{looked}")
             return _from_file(path)
         return _import(spec)
     except PluginError:
         raise
     except ModuleNotFoundError as exc:
-        raise PluginError(f"cannot import plugin {spec!r}: {exc}") from None
+        raise PluginError(f"cannot import plugin {spec!r}: {exc} (looked on the Python path "
+                          f"and in the current directory {str(Path.cwd())!r}; a file is "
+                          f"named by its path, e.g. 'mine.py')") from None
     except Exception as exc:
         raise PluginError(f"plugin {spec!r} raised while importing: "
                           f"{type(exc).__name__}: {exc}") from exc

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import inspect
+import re
 from typing import Any, Callable, Generic, TypeVar
 
 from .errors import StratbenchTypeError, StratbenchValueError, UnknownNameError
@@ -34,6 +35,38 @@ def did_you_mean(word: str, choices: list[str]) -> str:
     """
     close = difflib.get_close_matches(str(word), choices, n=1, cutoff=0.5)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+#: words whose full stop ends no sentence
+_ABBREVIATIONS = ("e.g", "i.e", "et al", "cf", "vs", "approx", "resp", "Fig", "Eq", "No")
+
+
+def first_sentence(doc: str) -> str:
+    """The first sentence of a docstring: its first paragraph's lines joined, cut after the
+    first full stop (or ! or ?) that ends a sentence.
+
+    Parameters
+    ----------
+    doc : str
+        A (cleaned) docstring.
+
+    Returns
+    -------
+    str
+        The sentence, or the whole first paragraph where no stop ends one; ``""`` for an
+        empty docstring.
+
+    Examples
+    --------
+    >>> first_sentence("Rows along the first axis, e.g. Latin rows, and\nuniform elsewhere. More.")
+    'Rows along the first axis, e.g. Latin rows, and uniform elsewhere.'
+    """
+    paragraph = " ".join(line.strip() for line in doc.strip().split("\n\n", 1)[0].splitlines())
+    for match in re.finditer(r"[.!?](?=\s|$)", paragraph):
+        before = paragraph[: match.start()]
+        if not before.endswith(_ABBREVIATIONS):
+            return paragraph[: match.end()]
+    return paragraph
 
 
 class Registry(Generic[T]):
@@ -137,8 +170,8 @@ class Registry(Generic[T]):
         StratbenchTypeError
             If ``name`` is not a string.
         UnknownNameError
-            If ``name`` is not registered; the message suggests the closest name and lists
-            the registered ones.
+            If ``name`` is not registered; the message suggests the closest name, lists
+            the registered ones and says how a plugin's names are loaded.
         """
         if not isinstance(name, str):
             raise StratbenchTypeError(f"{self.kind} name must be a string, got {type(name).__name__}")
@@ -147,7 +180,9 @@ class Registry(Generic[T]):
         except KeyError:
             hint = did_you_mean(name, self.names())
             raise UnknownNameError(
-                f"unknown {self.kind} {name!r}{hint}; registered: {', '.join(self.names())}"
+                f"unknown {self.kind} {name!r}{hint}; registered: {', '.join(self.names())} "
+                f"(a {self.kind} of a plugin is known once the plugin is loaded: name it "
+                f"under the config's 'plugins:' or with --plugin MODULE_OR_FILE.py)"
             ) from None
 
     def parameters(self, name: str) -> dict[str, inspect.Parameter]:
@@ -191,13 +226,16 @@ class Registry(Generic[T]):
         ------
         StratbenchTypeError
             If a key of ``params`` is not a parameter of the class (the message suggests
-            the closest), or a parameter without a default other than ``dim`` is missing.
+            the closest; a class whose constructor takes ``**options`` checks their names
+            itself), or a parameter without a default other than ``dim`` is missing.
         UnknownNameError
             If ``name`` is not registered.
         """
         accepted = self.parameters(name)
+        open_ended = any(p.kind is p.VAR_KEYWORD for p in
+                         inspect.signature(self.lookup(name).__init__).parameters.values())
         for key in params:
-            if key not in accepted:
+            if key not in accepted and not open_ended:
                 hint = did_you_mean(key, list(accepted))
                 valid = ", ".join(accepted) or "none"
                 raise StratbenchTypeError(
@@ -239,7 +277,7 @@ class Registry(Generic[T]):
         return cls(**params)
 
     def summary(self, name: str) -> str:
-        """Return the first line of a registered class's docstring.
+        """Return the first sentence of a registered class's docstring, whole.
 
         Parameters
         ----------
@@ -249,8 +287,7 @@ class Registry(Generic[T]):
         Returns
         -------
         str
-            The first line of the (possibly inherited) class docstring, or ``""`` if it has
-            none.
+            The first sentence of the (possibly inherited) class docstring's first
+            paragraph, its lines joined (:func:`first_sentence`), or ``""`` if it has none.
         """
-        doc = inspect.getdoc(self.lookup(name)) or ""
-        return doc.splitlines()[0] if doc else ""
+        return first_sentence(inspect.getdoc(self.lookup(name)) or "")

@@ -27,6 +27,7 @@ from typing import Iterable, Iterator, Sequence
 import cloudpickle
 from distributed import Client, LocalCluster, as_completed, get_worker
 
+from ..core.interrupts import children_ignore_interrupts
 from .cells import Cell, CellObjects
 from .shards import Shard, ShardResult, run_shard
 from .config import Experiment
@@ -76,7 +77,9 @@ def local_cluster(workers: int, threads_per_worker: int = 1, *,
 
     The cluster is a ``LocalCluster`` of ``workers`` processes, each running one task at a
     time with ``threads_per_worker`` torch threads; client and cluster are closed on exit.
-    A worker that dies while the cluster starts (its nanny then fails to start) does not end
+    The workers start with SIGINT ignored (:func:`~stratbench.core.interrupts.
+    children_ignore_interrupts`): a Ctrl-C ends the run in this process alone, with its one
+    clean message, and the cluster is closed. A worker that dies while the cluster starts (its nanny then fails to start) does not end
     the run: the cluster is started again, up to :data:`START_ATTEMPTS` times, and
     ``notify`` says so. A worker lost once the cluster runs has its shards rerun on the
     others by the scheduler.
@@ -113,7 +116,8 @@ def local_cluster(workers: int, threads_per_worker: int = 1, *,
             f"--workers {workers} x {threads_per_worker} threads = "
             f"{workers * threads_per_worker} exceeds the {cores} cores of this machine; use "
             f"fewer, or pass --oversubscribe to run anyway")
-    cluster = _start_local_cluster(workers, notify)
+    with children_ignore_interrupts():  # Ctrl-C stops this process, not each worker loudly
+        cluster = _start_local_cluster(workers, notify)
     client = Client(cluster, set_as_default=False)
     client.stratbench_threads = threads_per_worker
     try:

@@ -69,7 +69,9 @@ def load_config(source: str | Path | Mapping | Experiment) -> Experiment:
     Parameters
     ----------
     source : str, pathlib.Path, mapping or Experiment
-        A YAML file, the parsed data, or an Experiment (returned as is).
+        A YAML file, the parsed data, or an Experiment (returned as is). A relative
+        ``plugins:`` path of a file is found in the file's folder (of data: in the current
+        directory).
 
     Returns
     -------
@@ -83,9 +85,12 @@ def load_config(source: str | Path | Mapping | Experiment) -> Experiment:
     """
     if isinstance(source, Experiment):
         return source
+    base = None
     if isinstance(source, (str, Path)):
+        base = Path(source).resolve().parent  # a relative plugin path is the config's
         source = read_yaml(source)
-    experiment = parse_config(dict(source) if isinstance(source, Mapping) else source)
+    experiment = parse_config(dict(source) if isinstance(source, Mapping) else source,
+                              base=base)
     check_plan(experiment, expand_cells(experiment))
     return experiment
 

@@ -3,7 +3,8 @@
 Layouts
 -------
 Independent, Jittered, Grid, LatinHypercube, MultiJittered, CorrelatedMultiJittered, Padded,
-Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02: each a
+Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02, ScipyQMC
+(any ``scipy.stats.qmc`` engine): each a
 :class:`Sampler` subclass, registered under its YAML name (``"jittered"``, ``"sobol"``, ...).
 
 Registry
@@ -46,6 +47,7 @@ from .poisson_disk import PoissonDisk
 from .sobol import Sobol
 from .halton import Halton
 from .pmj02 import PMJ02
+from .scipy_qmc import ScipyQMC
 
 registry: Registry[Sampler] = Registry("sampler")
 register = registry.register
@@ -70,6 +72,7 @@ register("poisson_disk")(PoissonDisk)
 register("from_file")(FromFile)
 register("halton")(Halton)
 register("pmj02")(PMJ02)
+register("scipy")(ScipyQMC)
 
 
 def resolve(sampler: str | Sampler) -> Sampler:
@@ -102,6 +105,6 @@ def resolve(sampler: str | Sampler) -> Sampler:
 __all__ = ["Sampler", "RandomizedSets", "Stratification",
            "Independent", "Jittered", "Grid", "LatinHypercube", "MultiJittered",
            "CorrelatedMultiJittered", "Padded", "Sobol", "Lattice", "Kronecker",
-           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02",
+           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02", "ScipyQMC",
            "registry", "register", "names", "buildable", "get", "lookup", "parameters",
            "resolve"]

@@ -40,8 +40,12 @@ B. Burley, "Practical Hash-based Owen Scrambling", Journal of Computer Graphics 
 
 from __future__ import annotations
 
+import functools
+import importlib
+import importlib.util
 import numbers
 import os
+import threading
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -56,10 +60,12 @@ from ..core.hash_constants import (BIT_REVERSAL_STAGES, FMIX32_MULTIPLIERS, FMIX
                                    KENSLER_PERMUTE_PATTERN_SHIFTS, KENSLER_PERMUTE_XORSHIFTS,
                                    LAINE_KARRAS_MULTIPLIERS, MASK32)
 
-try:
-    import numba
-except ImportError:  # the torch operations serve every tensor
-    numba = None
+#: whether numba is installed; it is imported when a compiled loop first runs, not at start-up
+#: (a second or more per process)
+AVAILABLE = importlib.util.find_spec("numba") is not None
+#: the loops and helpers still to compile, each with its ``numba.njit`` options
+_PENDING: list[tuple[object, dict]] = []
+_COMPILING = threading.Lock()
 
 #: the environment variable read once, at import, into :data:`DEFAULT_CHOICE`
 ENVIRONMENT = "STRATBENCH_KERNELS"
@@ -98,7 +104,7 @@ class KernelChoice:
         if not isinstance(self.compiled, bool):
             raise StratbenchTypeError(
                 f"KernelChoice: compiled must be a bool, got {type(self.compiled).__name__}")
-        if self.compiled and numba is None:
+        if self.compiled and not AVAILABLE:
             raise StratbenchValueError("KernelChoice: compiled=True needs numba "
                                        "(pip install 'stratbench[fast]')")
 
@@ -131,7 +137,7 @@ class KernelChoice:
         if value not in ENVIRONMENT_VALUES:
             raise StratbenchValueError(f"{ENVIRONMENT} must be one of {ENVIRONMENT_VALUES}, "
                                        f"got {value!r}")
-        return cls(compiled=value == "auto" and numba is not None)
+        return cls(compiled=value == "auto" and AVAILABLE)
 
     def serves(self, *tensors: torch.Tensor) -> bool:
         """Whether the compiled loops serve these tensors under this choice.
@@ -219,19 +225,52 @@ def enabled(*tensors: torch.Tensor) -> bool:
     return active().serves(*tensors)
 
 
+def __getattr__(name):
+    if name == "numba":  # the module, or None where it is not installed
+        return importlib.import_module("numba") if AVAILABLE else None
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _compile_pending() -> None:
+    """Import numba and put every loop's ``numba.njit`` dispatcher in this module's globals,
+    the inlined helpers first (a loop resolves the helpers it calls when it first compiles)."""
+    with _COMPILING:
+        if not _PENDING:
+            return
+        import numba
+
+        for function, options in sorted(_PENDING, key=lambda item: "inline" not in item[1]):
+            globals()[function.__name__] = numba.njit(nogil=True, cache=True,
+                                                      error_model="numpy", **options)(function)
+        _PENDING.clear()
+
+
+class _Deferred:
+    """A loop whose compilation waits for its first call (numba loads then)."""
+
+    def __init__(self, function):
+        self.function = function
+        functools.update_wrapper(self, function)
+
+    def __call__(self, *args):
+        _compile_pending()
+        return globals()[self.function.__name__](*args)
+
+
 def _loop(function):
-    """A compiled loop (the GIL released, kept in numba's cache); without numba the function
-    itself, never called (:func:`enabled` is False)."""
-    if numba is None:
+    """A compiled loop (the GIL released, kept in numba's cache), compiled at its first call;
+    without numba the function itself, never called (:func:`enabled` is False)."""
+    if not AVAILABLE:
         return function
-    return numba.njit(nogil=True, cache=True, error_model="numpy")(function)
+    _PENDING.append((function, {}))
+    return _Deferred(function)
 
 
 def _inlined(function):
     """A helper compiled into the loops that call it."""
-    if numba is None:
-        return function
-    return numba.njit(nogil=True, cache=True, inline="always", error_model="numpy")(function)
+    if AVAILABLE:
+        _PENDING.append((function, {"inline": "always"}))
+    return function
 
 
 # ----------------------------------------------------------------------------- preconditions

@@ -215,11 +215,19 @@ def _check_integrands(parts: Parts, out: _Collector) -> tuple[list[tuple[int, An
             built_warps = global_warps
         dim_path = key_path(path, "dims")
         source = "" if entry.dims else " of the top-level dims; give this entry its own dims"
+        made, failed = {}, {}
         for dim in dims:
-            f = _construct(lambda e=entry, d=dim: _integrands.get(e.name, dim=d, **e.params),
-                           entry, path, out, dim_path, context=f" (in dim {dim}{source})")
-            if f is None:
-                continue
+            try:
+                made[dim] = _integrands.get(entry.name, dim=dim, **entry.params)
+            except (TypeError, ValueError) as exc:
+                failed[dim] = exc
+        for dim, exc in failed.items():
+            # the dim is the fix only where the entry builds in some dims, or its message
+            # talks about the dim; an error in every dim alike is reported once, plainly
+            about_dim = made or _blame(path, entry.params, str(exc), dim_path) == dim_path
+            context = f" (in dim {dim}{source})" if about_dim else ""
+            out.add(_blame(path, entry.params, str(exc), dim_path), f"{exc}{context}")
+        for dim, f in made.items():
             built.append((dim, f))
             for wpath, warp in built_warps.items():
                 try:

@@ -6,6 +6,7 @@ parses on its own (each entry, each top-level value), so one mistake does not hi
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Any
 
 from pydantic import TypeAdapter, ValidationError
@@ -87,7 +88,7 @@ def _in_config_order(problems: list[Problem], raw: dict) -> list[Problem]:
     return sorted(problems, key=rank)
 
 
-def _load_plugins(specs: Any) -> list[Problem]:
+def _load_plugins(specs: Any, base: Path | None = None) -> list[Problem]:
     """Import the config's plugins (so their layouts, integrands and warps are registered
     before the names are checked); a plugin that fails is a problem at ``plugins[i]``."""
     if not isinstance(specs, (list, tuple)):
@@ -96,13 +97,13 @@ def _load_plugins(specs: Any) -> list[Problem]:
     for i, spec in enumerate(specs):
         if isinstance(spec, str):
             try:
-                load_plugin(spec)
+                load_plugin(spec, base=base)
             except PluginError as exc:
                 problems.append((key_path("plugins", i), str(exc)))
     return problems
 
 
-def parse_config(raw: Any) -> Experiment:
+def parse_config(raw: Any, base: Path | None = None) -> Experiment:
     """Validate config data in full and build the Experiment.
 
     The config's plugins are imported first, so the names they register are known. Whether
@@ -113,6 +114,9 @@ def parse_config(raw: Any) -> Experiment:
     ----------
     raw : mapping
         The config data, e.g. parsed YAML.
+    base : pathlib.Path, optional
+        The folder relative ``plugins:`` paths of files are found in (the config file's;
+        default the current directory).
 
     Returns
     -------
@@ -131,7 +135,7 @@ def parse_config(raw: Any) -> Experiment:
     if not isinstance(raw, dict):
         raise ConfigError([("", f"a config must be a mapping of keys to values, got "
                                 f"{type(raw).__name__}")])
-    problems: list[Problem] = _load_plugins(raw.get("plugins", ()))
+    problems: list[Problem] = _load_plugins(raw.get("plugins", ()), base)
     full = None
     try:
         full = Experiment.model_validate(raw)
