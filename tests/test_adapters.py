@@ -90,29 +90,31 @@ def test_qmc_quad_standard_error_shrinks_with_a_better_layout():
     assert math.log(errors["independent"] / errors["sobol"]) > noise
 
 
-#: engine -> (params, checks it is run on here, why the others are left out)
+#: the exact contract checks, each well under a second on these engines
+CONTRACT = ["shape_dtype_open_cube", "determinism", "own_generator", "stream_consistency",
+            "admissible_n", "theory"]
+#: engine -> (params, checks run here). The default engine (Sobol, scrambled) runs the whole
+#: suite in tests/test_samplers.py, as every registered layout does; the statistical battery
+#: on the others costs 15-40 s each (a fresh scipy engine per set), so they run the contract
+#: and, for Halton, the trial-independence test. PoissonDisk: declared_stratification is
+#: exempt (a minimum distance, no partition); its shape check draws dims up to 8, where
+#: scipy's dart throwing takes about 30 s, so it runs the checks that draw in low dims.
 ENGINES = {
-    "Halton": ({"engine": "Halton"}, None, ""),
-    "LatinHypercube": ({"engine": "LatinHypercube", "strength": 2},
-                       ["shape_dtype_open_cube", "determinism", "declared_stratification",
-                        "admissible_n", "theory"],
-                       "strength 2: the contract checks (n = p^2)"),
+    "Halton": ({"engine": "Halton"}, CONTRACT + ["trial_independence"]),
+    "LatinHypercube strength 2": ({"engine": "LatinHypercube", "strength": 2}, CONTRACT),
     "PoissonDisk": ({"engine": "PoissonDisk"},
-                    ["shape_dtype_open_cube", "determinism", "own_generator", "admissible_n",
-                     "theory"],
-                    "scipy's dart throwing costs about 50 ms a set: the contract checks; "
-                    "declared_stratification is exempt (a minimum distance, no partition)"),
-    "Sobol unscrambled": ({"engine": "Sobol", "scramble": False}, None, ""),
+                    ["determinism", "own_generator", "admissible_n", "theory"]),
+    "Sobol unscrambled": ({"engine": "Sobol", "scramble": False}, CONTRACT),
 }
 
 
 @pytest.mark.parametrize("engine", list(ENGINES))
 def test_every_scipy_engine_passes_the_conformance_suite(engine):
-    """The default engine (Sobol, scrambled) runs the whole suite in tests/test_samplers.py,
-    as every registered layout does."""
-    params, checks, _ = ENGINES[engine]
+    """Each engine passes the checks of :data:`ENGINES` (its exemptions are its twin's:
+    unscrambled Sobol' is exempt from the randomized checks)."""
+    params, checks = ENGINES[engine]
     report = check_sampler(sb.samplers.get("scipy", **params), checks=checks)
-    assert report.passed and set(report.passed).isdisjoint(report.exempt)
+    assert report.passed and set(report.passed) | set(report.exempt) == set(checks)
 
 
 def test_the_scipy_layout_draws_each_trial_from_its_own_stream():
