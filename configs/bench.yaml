@@ -126,6 +126,10 @@ cluster:                 # Dask scaling; run only when named: --parts cluster (n
   repeats: 7             # interleaved runs on 1 and on 2 workers
   cells: results/layouts/cells.csv   # a run's cells: the projection scales their measured seconds
 
+startup:                 # fresh interpreters: import torch / stratbench, --help, list (bench.startup)
+  repeats: 9             # interleaved rounds; medians
+  warmup: 1              # rounds first, not timed (the OS file cache)
+
 targets:                 # seconds ratios (lower is faster) unless named otherwise
   independent_vs_naive: 0.8
   independent_vs_raw_rand: 1.1
@@ -153,3 +157,6 @@ targets:                 # seconds ratios (lower is faster) unless named otherwi
   one_trial_thread_speedup: 1.7
   discrepancy_vs_scipy: 0.1   # quality.discrepancy / scipy looped: at least 10x faster
   cbc_seconds: 10.0      # one uncached fast CBC construction at the families size
+  startup_help_seconds: 0.5        # stratbench --help imports no torch
+  startup_list_seconds: 0.5        # stratbench list reads the static index
+  startup_import_over_torch: 0.3   # import stratbench + layouts, over import torch

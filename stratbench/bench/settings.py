@@ -24,7 +24,7 @@ from ..experiment.config.schema import Count, Seed, Trials
 SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
 PARTS = ("memory", "streaming", "throughput", "point_cost", "growth", "precision",
-         "efficiency", "discrepancy", "families", "cluster")
+         "efficiency", "discrepancy", "families", "startup", "cluster")
 #: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells
 NAMED_ONLY = ("cluster",)
 #: layouts that "all" leaves out: their cost is an acceptance loop, far from the engine's
@@ -113,13 +113,16 @@ SECTIONS = {
         poisson_radius=Annotated[float, Field(gt=0, le=1)], poisson_sets=Count,
         poisson_repeats=Count, acceptance_ns=list[Count]),
     "cluster": dict(trials=Trials, repeats=Count, cells=str),
+    "startup": dict(repeats=Count, warmup=Seed),
     "targets": dict(
         layout_vs_independent=Annotated[dict[str, float],
                                         AfterValidator(lambda v: _layouts(list(v)) and v)],
         variant_vs_independent=dict[str, float], **dict.fromkeys((
             "independent_vs_naive", "independent_vs_raw_rand", "tiny_sobol_vs_independent",
             "vs_peer", "float32_speedup", "float32_relative_difference",
-            "discrepancy_vs_scipy", "one_trial_thread_speedup", "cbc_seconds"), float)),
+            "discrepancy_vs_scipy", "one_trial_thread_speedup", "cbc_seconds",
+            "startup_help_seconds", "startup_list_seconds", "startup_import_over_torch"),
+            float)),
 }
 
 
