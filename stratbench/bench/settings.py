@@ -25,8 +25,9 @@ SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
 PARTS = ("memory", "streaming", "throughput", "point_cost", "growth", "precision",
          "efficiency", "discrepancy", "families", "startup", "cluster")
-#: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells
-NAMED_ONLY = ("cluster",)
+#: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells; and
+#: the start-up times (fresh interpreters, a minute or so of importing torch)
+NAMED_ONLY = ("cluster", "startup")
 #: layouts that "all" leaves out: their cost is an acceptance loop, far from the engine's
 #: per-point cost, and is measured in its own row (:mod:`stratbench.bench.families`)
 OWN_ROWS = ("poisson_disk",)
