@@ -18,6 +18,8 @@ SECTIONS = (("layouts", "stratbench.samplers", ()),
             ("integrands", "stratbench.integrands", ("dim",)),
             ("warps", "stratbench.warps", ()))
 INDEX_PATH = Path(__file__).with_name("catalog_index.py")
+#: layouts registered only where their extra is installed -> the module that extra provides
+OPTIONAL = {"qmcpy": "qmcpy"}
 
 
 def _signature(params: dict[str, inspect.Parameter], hidden: tuple[str, ...] = ()) -> str:
@@ -49,20 +51,27 @@ def live_catalog() -> dict[str, list[tuple[str, str, str]]]:
 
 
 def static_catalog() -> dict[str, list[tuple[str, str, str]]]:
-    """The catalogue of the built-ins from the generated index (no torch import).
+    """The catalogue of the built-ins from the generated index (no torch import), less the
+    layouts of extras not installed (:data:`OPTIONAL`).
 
     Returns
     -------
     dict of str to list of tuple of (str, str, str)
         As :func:`live_catalog` returns for the built-ins.
     """
+    import importlib.util
+
     from .catalog_index import CATALOG
 
-    return {title: [tuple(entry) for entry in entries] for title, entries in CATALOG.items()}
+    missing = {name for name, module in OPTIONAL.items()
+               if importlib.util.find_spec(module) is None}
+    return {title: [tuple(entry) for entry in entries if entry[0] not in missing]
+            for title, entries in CATALOG.items()}
 
 
 def write_index(path: Path = INDEX_PATH) -> Path:
-    """Rewrite the static index from the live registries.
+    """Rewrite the static index from the live registries (with every extra of
+    :data:`OPTIONAL` installed, so that the index lists their layouts).
 
     Parameters
     ----------

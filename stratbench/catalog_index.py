@@ -51,6 +51,9 @@ CATALOG = {'layouts': [('correlated_multi_jittered',
               'radius=0.75, toroidal=True',
               'Poisson disk sets by dart throwing: n points per trial, no two closer than 2 '
               'rho r_max.'),
+             ('qmcpy',
+              "distribution='DigitalNetB2'",
+              'A QMCPy discrete distribution, a fresh one per trial seeded from the trial.'),
              ('scipy',
               "engine='Sobol'",
               'A ``scipy.stats.qmc`` engine, run with a fresh engine per trial seeded from the '

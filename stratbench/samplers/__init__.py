@@ -4,7 +4,7 @@ Layouts
 -------
 Independent, Jittered, Grid, LatinHypercube, MultiJittered, CorrelatedMultiJittered, Padded,
 Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02, ScipyQMC
-(any ``scipy.stats.qmc`` engine): each a
+(any ``scipy.stats.qmc`` engine), QMCPyPoints (QMCPy's distributions): each a
 :class:`Sampler` subclass, registered under its YAML name (``"jittered"``, ``"sobol"``, ...).
 
 Registry
@@ -29,6 +29,8 @@ True
 
 from __future__ import annotations
 
+import importlib.util
+
 from ..core.errors import StratbenchTypeError
 from ..core.registry import Registry
 from .base import RandomizedSets, Sampler, Stratification
@@ -48,6 +50,7 @@ from .sobol import Sobol
 from .halton import Halton
 from .pmj02 import PMJ02
 from .scipy_qmc import ScipyQMC
+from .qmcpy_points import QMCPyPoints
 
 registry: Registry[Sampler] = Registry("sampler")
 register = registry.register
@@ -73,6 +76,8 @@ register("from_file")(FromFile)
 register("halton")(Halton)
 register("pmj02")(PMJ02)
 register("scipy")(ScipyQMC)
+if importlib.util.find_spec("qmcpy") is not None:  # the qmcpy extra (imported when used)
+    register("qmcpy")(QMCPyPoints)
 
 
 def resolve(sampler: str | Sampler) -> Sampler:
@@ -105,6 +110,6 @@ def resolve(sampler: str | Sampler) -> Sampler:
 __all__ = ["Sampler", "RandomizedSets", "Stratification",
            "Independent", "Jittered", "Grid", "LatinHypercube", "MultiJittered",
            "CorrelatedMultiJittered", "Padded", "Sobol", "Lattice", "Kronecker",
-           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02", "ScipyQMC",
+           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02", "ScipyQMC", "QMCPyPoints",
            "registry", "register", "names", "buildable", "get", "lookup", "parameters",
            "resolve"]

@@ -6,11 +6,11 @@ import difflib
 import inspect
 
 import numpy as np
-import torch
 
 from ..core.errors import StratbenchTypeError, StratbenchValueError
 from ..core.params import choice
 from .base import Sampler
+from .foreign_points import ForeignPoints
 from .halton import Halton
 from .latin_hypercube import LatinHypercube
 from .poisson_disk import PoissonDisk, min_distance
@@ -20,8 +20,6 @@ from .sobol import Sobol
 OWN_KEYWORDS = ("d", "rng", "seed")
 #: engine keywords that would leave the unit cube
 REFUSED_KEYWORDS = ("l_bounds", "u_bounds")
-#: 32-bit words of a trial's generator that seed its scipy engine (a numpy SeedSequence)
-SEED_WORDS = 4
 #: PoissonDisk without a ``radius``: this share of the densest packing's distance for n
 #: points (:func:`~stratbench.samplers.poisson_disk.min_distance`), which dart throwing fills
 POISSON_RELATIVE_RADIUS = 0.25
@@ -65,7 +63,7 @@ def _is_prime(p: int) -> bool:
     return p >= 2 and all(p % k for k in range(2, int(p**0.5) + 1))
 
 
-class ScipyQMC(Sampler):
+class ScipyQMC(ForeignPoints):
     """A ``scipy.stats.qmc`` engine, run with a fresh engine per trial seeded from the trial.
 
     Set k is ``engine(d=dim, rng=numpy.random.default_rng(SeedSequence(words)), **options)
@@ -113,8 +111,7 @@ class ScipyQMC(Sampler):
     .. [2] A. B. Owen, "A randomized Halton algorithm in R", arXiv:1706.02808, 2017.
     """
 
-    #: a fresh scipy engine per set costs about 0.1-50 ms: the battery draws a fifth of its sets
-    battery_scale = 0.2
+    library = "scipy"
 
     def __init__(self, engine: str = "Sobol", **options):
         self.engine = choice(engine, "engine", "scipy", engine_names())
@@ -148,20 +145,6 @@ class ScipyQMC(Sampler):
             options["radius"] = min(min_distance(n, dim, POISSON_RELATIVE_RADIUS), 1.0)
         return getattr(qmc, self.engine)(d=dim, rng=rng, **options)
 
-    @property
-    def exemptions(self):
-        if self.twin is None:
-            return {"declared_stratification": f"scipy {self.engine} with optimization "
-                                               f"{self.options.get('optimization')!r} moves "
-                                               f"points off any partition"}
-        return self.twin.exemptions
-
-    @property
-    def rate_source(self):
-        if self.twin is None:
-            return "none for an optimized set: plain Monte Carlo's -1 (the default)"
-        return f"those of the built-in {self.twin.name!r} it matches: {self.twin.rate_source}"
-
     def _strength(self) -> int:
         return int(self.options.get("strength", 1)) if self.engine == "LatinHypercube" else 1
 
@@ -169,9 +152,7 @@ class ScipyQMC(Sampler):
         if self._strength() == 2:
             p = round(n**0.5)
             return p * p == n and _is_prime(p) and dim <= p + 1
-        if self.engine in ("Sobol",) and self.twin is not None:
-            return self.twin.admits(n, dim)
-        return n >= 1
+        return super().admits(n, dim)
 
     def nearest(self, n, dim):
         if self._strength() == 2:
@@ -179,47 +160,19 @@ class ScipyQMC(Sampler):
             above = next(p * p for p in range(max(2, int(n**0.5)), 2 * n + 3)
                          if _is_prime(p) and dim <= p + 1 and p * p >= n)
             return sorted(set(below[-1:] + [above]))
-        if self.engine == "Sobol" and self.twin is not None:
-            return self.twin.nearest(n, dim)
-        return [max(1, n)]
+        return super().nearest(n, dim)
 
     def admissible_rule(self, dim):
         if self._strength() == 2:
             return f"n = p^2, p a prime with p + 1 >= {dim}"
-        if self.engine == "Sobol" and self.twin is not None:
-            return self.twin.admissible_rule(dim)
-        return "any n >= 1"
+        return super().admissible_rule(dim)
 
     def strata(self, n, dim):
-        if self.twin is None or self.engine == "PoissonDisk":
-            return []
-        return self.twin.strata(n, dim)
+        return [] if self.engine == "PoissonDisk" else super().strata(n, dim)
 
-    def expected_slope(self, smoothness, dim, additive=False):
-        if self.twin is None:
-            return super().expected_slope(smoothness, dim, additive)
-        return self.twin.expected_slope(smoothness, dim, additive)
+    def _draw(self, n, dim, seed):
+        return self._engine(dim, n, np.random.default_rng(seed)).random(n)
 
-    def log_power(self, smoothness, dim, additive=False):
-        if self.twin is None:
-            return 0.0
-        return self.twin.log_power(smoothness, dim, additive)
+    def _shortfall_hint(self):
+        return " (its radius leaves no room): give a smaller 'radius'"
 
-    def _sample_streams(self, n, dim, generators):
-        sets = []
-        for generator in generators:
-            words = torch.randint(0, 2**32, (SEED_WORDS,), generator=generator,
-                                  dtype=torch.int64).tolist()
-            rng = np.random.default_rng(np.random.SeedSequence(words))
-            engine = self._engine(dim, n, rng)
-            points = engine.random(n)
-            if len(points) < n:
-                raise StratbenchValueError(
-                    f"scipy {self.engine} placed {len(points)} of {n} points in dim {dim} "
-                    f"(radius {engine.radius:g} leaves no room): give a smaller 'radius'")
-            sets.append(torch.from_numpy(np.ascontiguousarray(points, dtype=np.float64)))
-        return torch.stack(sets)
-
-    def __repr__(self) -> str:
-        shown = "".join(f", {k}={v!r}" for k, v in self.options.items())
-        return f"ScipyQMC(engine={self.engine!r}{shown})"
