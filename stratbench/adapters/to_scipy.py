@@ -50,6 +50,8 @@ class LayoutEngine(qmc.QMCEngine):
     seed : int, numpy.random.Generator or None, optional
         The run's seed (an int >= 0: the suite's seeds); a Generator gives one drawn from it,
         None one drawn from the OS.
+    rng : int, numpy.random.Generator or None, optional
+        scipy's newer name for ``seed`` (used where ``seed`` is None).
     **params
         The layout's parameters, when ``layout`` is a name.
 

@@ -42,7 +42,7 @@ _ABBREVIATIONS = ("e.g", "i.e", "et al", "cf", "vs", "approx", "resp", "Fig", "E
 
 
 def first_sentence(doc: str) -> str:
-    """The first sentence of a docstring: its first paragraph's lines joined, cut after the
+    r"""The first sentence of a docstring: its first paragraph's lines joined, cut after the
     first full stop (or ! or ?) that ends a sentence.
 
     Parameters
