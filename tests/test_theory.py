@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import stratbench as sb
-from stratbench.analysis.theory import theory_table
+from stratbench.analysis.theory import native_layouts, theory_table
 from stratbench.analysis.theory_doc import with_theory_table
 from stratbench.core.errors import UnknownNameError
 
@@ -28,7 +28,10 @@ def test_list_theory_prints_the_table():
     out = subprocess.run([sys.executable, "-m", "stratbench", "list", "--theory"],
                          capture_output=True, text=True, check=True, cwd=ROOT).stdout
     assert out.strip() == theory_table().strip()
-    assert all(f"| {name} |" in out for name in sb.samplers.names())
+    native = native_layouts()
+    assert all(f"| {name} |" in out for name in native)
+    # another library's generators state their twin's theory: the twin's row is theirs
+    assert {"scipy"} <= set(sb.samplers.names()) - set(native)
 
 
 def test_expected_slope_delegates_to_the_layout_and_its_parameters():

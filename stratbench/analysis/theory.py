@@ -10,6 +10,7 @@ import math
 from .. import samplers as _samplers
 from ..core.errors import StratbenchTypeError
 from ..core.markdown_table import markdown_table
+from ..samplers.foreign_points import ForeignPoints
 from ..samplers.rates import DISCONTINUOUS, SMOOTH
 
 
@@ -101,13 +102,27 @@ def _rate_text(layout, smoothness: str, dim: int, additive: bool = False) -> str
     return text + " + log" if layout.log_power(smoothness, dim, additive) > 0 else text
 
 
+def native_layouts() -> list[str]:
+    """The registered layouts with a theory of their own, in registration order.
+
+    Returns
+    -------
+    list of str
+        Every registered name but those of another library's generators (``scipy``,
+        ``qmcpy``: :class:`~stratbench.samplers.foreign_points.ForeignPoints`), which state
+        the theory of the built-in layout they match, whose row it is.
+    """
+    return [name for name in _samplers.registry.registered()
+            if not issubclass(_samplers.lookup(name), ForeignPoints)]
+
+
 def theory_rows(names=None) -> list[list[str]]:
     """One row per registered layout (default parameters), asked for its own theory.
 
     Parameters
     ----------
     names : sequence of str, optional
-        Registered layout names, in table order (default: every registered layout).
+        Registered layout names, in table order (default: :func:`native_layouts`).
 
     Returns
     -------
@@ -118,7 +133,7 @@ def theory_rows(names=None) -> list[list[str]]:
         that cannot be built without arguments (``from_file``) gets dashes and what it needs.
     """
     rows = []
-    for name in names or _samplers.registry.registered():
+    for name in names or native_layouts():
         if name not in _samplers.buildable():  # e.g. from_file: its sets come with its path
             needs = [k for k, p in _samplers.parameters(name).items()
                      if p.default is inspect.Parameter.empty]
@@ -140,7 +155,7 @@ def theory_table(names=None) -> str:
     Parameters
     ----------
     names : sequence of str, optional
-        Registered layout names, in table order (default: every registered layout).
+        Registered layout names, in table order (default: :func:`native_layouts`).
 
     Returns
     -------

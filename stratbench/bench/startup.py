@@ -3,7 +3,8 @@
 round by round so that load on the machine falls on every case alike; medians of the rounds.
 
 The targets compare within one run: ``--help`` and ``list`` in absolute seconds (they import no
-torch), ``import stratbench`` with its layouts against ``import torch`` of the same rounds.
+torch), ``import stratbench`` with its layouts against ``import torch``: the median over the
+rounds of the difference within each round.
 """
 
 from __future__ import annotations
@@ -52,10 +53,12 @@ def _measure(cfg, context) -> dict:
         order = list(CASES)[round_ % len(CASES):] + list(CASES)[:round_ % len(CASES)]
         for case in order:
             times[case].append(_time(CASES[case]))
-    torch_seconds = median(times["import torch"])
+    torch_times = times["import torch"]
     rows = [{"case": case, "seconds": median(values), "seconds_min": min(values),
              "seconds_max": max(values), "spread": spread(values),
-             "over_torch": median(values) - torch_seconds, "rounds": cfg.repeats}
+             # paired within each round (load drifts between rounds, less within one)
+             "over_torch": median([a - b for a, b in zip(values, torch_times)]),
+             "rounds": cfg.repeats}
             for case, values in times.items()]
     return {FILE: pd.DataFrame(rows, columns=COLUMNS)}
 
@@ -77,5 +80,5 @@ def _targets(tables, limits) -> list[Check]:
 
 PART = Part("startup", "Start-up", (FILE,), _measure, (Table(
     FILE, "Fresh interpreters, interleaved round by round (each round starts at the next case); "
-    "seconds = median of {first.rounds} rounds, over_torch = that minus `import torch`'s median "
-    "of the same rounds.", {c: c for c in COLUMNS if c != "rounds"}),), _targets)
+    "seconds = median of {first.rounds} rounds, over_torch = median over the rounds of the case "
+    "minus `import torch` in the same round.", {c: c for c in COLUMNS if c != "rounds"}),), _targets)
