@@ -159,7 +159,7 @@ sb.run_trials("product_exp", "jittered", dim=2, n=64, trials=4, seed=0)
 sb.sweep("product_exp", "sobol", dim=2, ns=[16, 64], trials=4, seed=0)
 library = len(calls)
 from stratbench.cli import main
-main(["list"])
+main(["report", "no_such_results_dir"])  # any command but the quick list sets it first
 print(library, len(calls) - library)
 """
 
@@ -168,7 +168,7 @@ print(library, len(calls) - library)
 def test_library_calls_leave_the_allocator_alone_and_the_command_sets_it():
     """run_trials and sweep never call mallopt (a process-wide setting is the caller's
     choice); the stratbench command then does, at start-up (M_MMAP_THRESHOLD and
-    M_TRIM_THRESHOLD)."""
+    M_TRIM_THRESHOLD), but for ``list``, which answers without importing torch."""
     out = subprocess.run([sys.executable, "-c", _MALLOPT_PROBE], capture_output=True,
                          text=True, check=True, cwd=Path(__file__).parents[1],
                          env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])})
