@@ -81,8 +81,14 @@ def test_children_started_in_the_block_ignore_ctrl_c():
     check can fail."""
     probe = [sys.executable, "-c",
              "import signal; print(signal.getsignal(signal.SIGINT) is signal.SIG_IGN)"]
-    with children_ignore_interrupts() as ignored:
-        inside = subprocess.run(probe, capture_output=True, text=True, check=True).stdout
-    outside = subprocess.run(probe, capture_output=True, text=True, check=True).stdout
+    # a terminal's process: pytest run as a background job inherits SIGINT ignored
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with children_ignore_interrupts() as ignored:
+            inside = subprocess.run(probe, capture_output=True, text=True, check=True).stdout
+        outside = subprocess.run(probe, capture_output=True, text=True, check=True).stdout
+        restored = signal.getsignal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, before)
     assert ignored and inside.strip() == "True" and outside.strip() == "False"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert restored is signal.default_int_handler

@@ -27,10 +27,11 @@ def children_ignore_interrupts() -> Iterator[bool]:
     Examples
     --------
     >>> import signal
+    >>> before = signal.getsignal(signal.SIGINT)
     >>> with children_ignore_interrupts() as ignored:
     ...     signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     True
-    >>> signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    >>> signal.getsignal(signal.SIGINT) is before
     True
     """
     if threading.current_thread() is not threading.main_thread():
