@@ -12,6 +12,9 @@ from stratbench.cli import main
 from stratbench.report import plots
 from test_plugins import TOY
 
+#: the toy plugin under a name of its own (a name registers once per process)
+COMPARED = TOY.replace("toy_rows", "compared_rows")
+
 
 @pytest.fixture()
 def quick_subset(tmp_path):
@@ -27,16 +30,16 @@ def quick_subset(tmp_path):
 
 def test_compare_a_plugin_layout_writes_a_leaderboard(tmp_path, quick_subset, monkeypatch,
                                                       capsys):
-    (tmp_path / "toy_layouts.py").write_text(TOY)
+    (tmp_path / "compared_layouts.py").write_text(COMPARED)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(plots, "write_plots", lambda *args, **kwargs: ([], "no plots"))
-    assert main(["compare", "toy_rows", "--plugin", "toy_layouts.py", "--suite",
+    assert main(["compare", "compared_rows", "--plugin", "compared_layouts.py", "--suite",
                  str(quick_subset), "--out", "out", "--quiet"]) == 0
     board = pd.read_csv(tmp_path / "out" / "leaderboard.csv")
     groups = board.groupby(["smoothness", "dim"])
     assert set(board["smoothness"]) == {"smooth", "discontinuous", "singular"}
     for _, group in groups:
-        assert sorted(group["layout"]) == ["independent", "sobol", "toy_rows"]
+        assert sorted(group["layout"]) == ["compared_rows", "independent", "sobol"]
         # ranks order n x variance, 1 the smallest
         ordered = group.sort_values("rank")
         assert list(ordered["rank"]) == [1, 2, 3]
@@ -44,13 +47,13 @@ def test_compare_a_plugin_layout_writes_a_leaderboard(tmp_path, quick_subset, mo
         fitted = group.dropna(subset=["slope"])
         assert len(fitted) >= 2, group  # a layout may have no fit where its variance is 0
         assert ((fitted["ci_low"] <= fitted["slope"]) & (fitted["slope"] <= fitted["ci_high"])).all()
-    assert board.loc[board["layout"] == "toy_rows", "yours"].all()
-    assert not board.loc[board["layout"] != "toy_rows", "yours"].any()
+    assert board.loc[board["layout"] == "compared_rows", "yours"].all()
+    assert not board.loc[board["layout"] != "compared_rows", "yours"].any()
     markdown = (tmp_path / "out" / "leaderboard.md").read_text()
-    assert "**toy_rows**" in markdown and "## smooth: product_exp, dim 2" in markdown
+    assert "**compared_rows**" in markdown and "## smooth: product_exp, dim 2" in markdown
     # the stored config names the plugin by absolute path: it runs again from anywhere
     manifest = (tmp_path / "out" / "manifest.json").read_text()
-    assert str(tmp_path / "toy_layouts.py") in manifest
+    assert str(tmp_path / "compared_layouts.py") in manifest
     assert "leaderboard" in capsys.readouterr().out
 
 

@@ -17,20 +17,23 @@ from stratbench.core.interrupts import children_ignore_interrupts
 from stratbench.core.plugins import PluginError, load_plugin
 from test_plugins import TOY
 
+#: the toy plugin under a name of its own (a name registers once per process)
+MINE = TOY.replace("toy_rows", "mine_rows")
+
 SMALL = {"name": "mine", "seed": 1, "trials": 8, "dims": [2], "ns": [16, 64],
-         "integrands": [{"name": "product_exp"}], "layouts": ["toy_rows"],
+         "integrands": [{"name": "product_exp"}], "layouts": ["mine_rows"],
          "plugins": ["mine.py"]}
 
 
 def test_a_relative_plugin_is_found_in_the_config_folder(tmp_path, monkeypatch):
     folder = tmp_path / "project"
     folder.mkdir()
-    (folder / "mine.py").write_text(TOY)
+    (folder / "mine.py").write_text(MINE)
     config = folder / "mine.yaml"
     config.write_text(yaml.safe_dump(SMALL))
     monkeypatch.chdir(tmp_path)  # not the config's folder
     experiment = sb.load_config(config)
-    assert [layout.name for layout in experiment.layouts] == ["toy_rows"]
+    assert [layout.name for layout in experiment.layouts] == ["mine_rows"]
 
 
 def test_a_missing_plugin_says_where_it_looked(tmp_path, monkeypatch):
@@ -48,7 +51,7 @@ def test_a_missing_plugin_says_where_it_looked(tmp_path, monkeypatch):
 
 def test_an_unknown_layout_hints_at_a_plugin():
     with pytest.raises(sb.UnknownNameError) as err:
-        sb.samplers.get("toy_rowz")
+        sb.samplers.get("mine_rowz")
     assert "--plugin" in str(err.value) and "plugins:" in str(err.value)
 
 
