@@ -24,9 +24,10 @@ from ..experiment.config.schema import Count, Seed, Trials
 SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
 PARTS = ("memory", "streaming", "throughput", "generation", "point_cost", "growth", "precision",
-         "efficiency", "discrepancy", "families", "tolerance", "cluster")
-#: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells
-NAMED_ONLY = ("cluster",)
+         "efficiency", "discrepancy", "families", "tolerance", "startup", "cluster")
+#: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells; and
+#: the start-up times (fresh interpreters, a minute or so of importing torch)
+NAMED_ONLY = ("cluster", "startup")
 #: layouts that "all" leaves out: their cost is an acceptance loop, far from the engine's
 #: per-point cost, and is measured in its own row (:mod:`stratbench.bench.families`)
 OWN_ROWS = ("poisson_disk",)
@@ -123,6 +124,7 @@ SECTIONS = {
         tolerances=Annotated[list[Positive], Field(min_length=1)], replicates=Trials,
         level=Annotated[float, Field(gt=0, lt=1)], runs=Count, max_n=Count),
     "cluster": dict(trials=Trials, repeats=Count, cells=str),
+    "startup": dict(repeats=Count, warmup=Seed),
     "targets": dict(
         layout_vs_independent=Annotated[dict[str, float],
                                         AfterValidator(lambda v: _layouts(list(v)) and v)],
@@ -133,7 +135,9 @@ SECTIONS = {
         **dict.fromkeys((
             "independent_vs_naive", "independent_vs_raw_rand", "tiny_sobol_vs_independent",
             "vs_peer", "float32_speedup", "float32_relative_difference",
-            "discrepancy_vs_scipy", "one_trial_thread_speedup", "cbc_seconds"), float)),
+            "discrepancy_vs_scipy", "one_trial_thread_speedup", "cbc_seconds",
+            "startup_help_seconds", "startup_list_seconds", "startup_import_over_torch"),
+            float)),
 }
 
 
