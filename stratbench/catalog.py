@@ -1,5 +1,5 @@
 """The catalogue ``stratbench list`` prints: names, parameters and first sentences of every
-built-in layout, integrand and warp, read from a generated static index
+built-in layout, integrand, warp and technique, read from a generated static index
 (:mod:`stratbench.catalog_index`) so that listing imports neither torch nor the layouts.
 
 ``python -m stratbench.catalog`` rewrites the index from the live registries;
@@ -16,7 +16,8 @@ from pathlib import Path
 #: (section title, registry module, constructor parameters not shown)
 SECTIONS = (("layouts", "stratbench.samplers", ()),
             ("integrands", "stratbench.integrands", ("dim",)),
-            ("warps", "stratbench.warps", ()))
+            ("warps", "stratbench.warps", ()),
+            ("techniques", "stratbench.techniques", ()))
 INDEX_PATH = Path(__file__).with_name("catalog_index.py")
 #: layouts registered only where their extra is installed -> the module that extra provides
 OPTIONAL = {"qmcpy": "qmcpy"}

@@ -185,4 +185,19 @@ CATALOG = {'layouts': [('correlated_multi_jittered',
            ('uniform_hemisphere',
             '',
             'Uniform density 1/(2 pi) over solid angle on the hemisphere: cos(theta) = u1, phi '
-            '= 2 pi u2.')]}
+            '= 2 pi u2.')],
+ 'techniques': [('antithetic',
+                 '',
+                 'Antithetic variates: the layout draws n/2 points, f is evaluated at each and '
+                 'at its reflection ``1 - u``; the estimate is the mean of ``(h(u) + h(1 - u)) '
+                 '/ 2``.'),
+                ('control_variate',
+                 "function, mean=None, beta='same', pilot=64",
+                 'Control variates: the estimate ``mean(h) - beta @ (mean(c) - mu)``.'),
+                ('mis',
+                 "warps, counts=None, heuristic='balance', one_sample=False",
+                 'Multiple importance sampling (Veach and Guibas 1995) over several warps.'),
+                ('plain',
+                 '',
+                 'The plain (crude) estimate: every one of the n evaluations at a point of the '
+                 'layout.')]}

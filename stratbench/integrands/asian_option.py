@@ -7,11 +7,16 @@ import math
 
 import numpy as np
 import torch
-from scipy import stats
 
 from ..core.numerics import open_unit_interval
 from ..core.params import as_tensor, choice, real
 from .base import Integrand
+
+
+def _normal_cdf(x: float) -> float:
+    """The standard normal distribution function (by the complementary error function, exact
+    to rounding in both tails)."""
+    return 0.5 * math.erfc(-x / math.sqrt(2.0))
 
 #: how the Brownian path is built from the d normals
 CONSTRUCTIONS = ("standard", "brownian_bridge", "pca")
@@ -203,8 +208,8 @@ class AsianGeometric(Integrand):
         d2 = (mean - math.log(self.strike)) / sd
         d1 = d2 + sd
         return math.exp(-self.rate * self.maturity) * (
-            math.exp(mean + var / 2) * float(stats.norm.cdf(d1))
-            - self.strike * float(stats.norm.cdf(d2)))
+            math.exp(mean + var / 2) * _normal_cdf(d1)
+            - self.strike * _normal_cdf(d2))
 
 
 __all__ = ["AsianGeometric", "CONSTRUCTIONS", "path_matrix", "brownian_bridge_matrix",

@@ -65,6 +65,8 @@ from ..core.hash_constants import (BIT_REVERSAL_STAGES, FMIX32_MULTIPLIERS, FMIX
 AVAILABLE = importlib.util.find_spec("numba") is not None
 #: the loops and helpers still to compile, each with its ``numba.njit`` options
 _PENDING: list[tuple[object, dict]] = []
+#: id of each compiled function -> its ``numba.njit`` dispatcher
+_COMPILED: dict[int, object] = {}
 _COMPILING = threading.Lock()
 
 #: the environment variable read once, at import, into :data:`DEFAULT_CHOICE`
@@ -232,16 +234,24 @@ def __getattr__(name):
 
 
 def _compile_pending() -> None:
-    """Import numba and put every loop's ``numba.njit`` dispatcher in this module's globals,
-    the inlined helpers first (a loop resolves the helpers it calls when it first compiles)."""
+    """Import numba and compile every pending loop and helper; each name that refers to one,
+    in the module that defines it or in any module of a pending function that imported it, is
+    rebound to its ``numba.njit`` dispatcher (a loop resolves what it calls by those names when
+    it first compiles)."""
     with _COMPILING:
         if not _PENDING:
             return
         import numba
 
-        for function, options in sorted(_PENDING, key=lambda item: "inline" not in item[1]):
-            globals()[function.__name__] = numba.njit(nogil=True, cache=True,
-                                                      error_model="numpy", **options)(function)
+        for function, options in _PENDING:
+            _COMPILED[id(function)] = numba.njit(nogil=True, cache=True, error_model="numpy",
+                                                 **options)(function)
+        namespaces = {id(function.__globals__): function.__globals__ for function, _ in _PENDING}
+        for namespace in namespaces.values():
+            for name, value in list(namespace.items()):
+                target = value.function if isinstance(value, _Deferred) else value
+                if callable(target) and id(target) in _COMPILED:
+                    namespace[name] = _COMPILED[id(target)]
         _PENDING.clear()
 
 
@@ -254,7 +264,7 @@ class _Deferred:
 
     def __call__(self, *args):
         _compile_pending()
-        return globals()[self.function.__name__](*args)
+        return _COMPILED[id(self.function)](*args)
 
 
 def _loop(function):

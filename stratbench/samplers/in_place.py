@@ -27,7 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import torch
 
-from .compiled import _inlined, _loop, _lowest_set_bit, _uint64, enabled, numba
+from .compiled import AVAILABLE, _inlined, _loop, _lowest_set_bit, _uint64, enabled
 from .strata import Stratification, axis_counts
 
 #: below this many coordinates a call stays on the calling thread (a slice's hand-off costs
@@ -53,7 +53,7 @@ def served(out: torch.Tensor) -> bool:
         <stratbench.samplers.compiled.enabled>`) and ``out`` is a contiguous CPU float64 or
         float32 tensor.
     """
-    return (numba is not None and enabled(out) and out.is_contiguous()
+    return (AVAILABLE and enabled(out) and out.is_contiguous()
             and out.dtype in (torch.float64, torch.float32))
 
 

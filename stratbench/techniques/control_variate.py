@@ -39,7 +39,7 @@ def _check_function(g, index: int):
 
 
 class ControlVariate(Technique):
-    """Control variates: the estimate ``mean(h) - beta . (mean(c) - mu)``.
+    """Control variates: the estimate ``mean(h) - beta @ (mean(c) - mu)``.
 
     ``h = f(T(u)) / p(T(u))`` is the plain weighted value and ``c_j = g_j(T(u)) / p(T(u))``
     the weighted control values, whose integrals ``mu_j`` are known. Every point costs one
