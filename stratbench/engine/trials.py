@@ -18,7 +18,8 @@ from .budget import available_memory, format_bytes, parse_budget
 from .work_units import Plan, estimate_cell, format_seconds
 from ..core.params import count
 from ..core.params import dtype as as_dtype
-from ..core.errors import AllocationError, MemoryBudgetError, NonFiniteValueError, StratbenchTypeError
+from ..core.errors import (AllocationError, MemoryBudgetError, NonFiniteValueError,
+                           StratbenchTypeError, StratbenchValueError)
 from .vector_math import settle_vector_math
 from ..integrands import Integrand
 from ..samplers import Sampler
@@ -62,6 +63,12 @@ class TrialResult:
         Worker threads the run used.
     peak_bytes : int
         The planned peak memory of the run, in bytes.
+    image : (int, int) or None
+        ``(width, height)`` when the trials are the pixels of an image (trial t is pixel
+        ``(t mod width, t div width)``), else None.
+    pixel_exact : torch.Tensor or None
+        float64 ``(height, width)``: each pixel's exact value, for an integrand whose value
+        depends on the pixel (else None: every pixel's exact value is :attr:`exact`).
     mean : float
         Mean of the trial estimates (a property).
     variance : float
@@ -88,6 +95,34 @@ class TrialResult:
     chunks: int = field(default=1, compare=False)
     workers: int = field(default=1, compare=False)
     peak_bytes: int = field(default=0, compare=False)
+    image: tuple[int, int] | None = None
+    pixel_exact: torch.Tensor | None = field(default=None, compare=False)
+
+    def error_image(self) -> torch.Tensor:
+        """The error of every pixel: estimate minus exact value, laid out as the image.
+
+        Returns
+        -------
+        torch.Tensor
+            float64 ``(height, width)``; trial t at row ``t div width``, column
+            ``t mod width``.
+
+        Raises
+        ------
+        StratbenchValueError
+            If the run had no image, did not cover all of it, or has no exact value.
+        """
+        if self.image is None:
+            raise StratbenchValueError("error_image: the run has no image (run_trials(..., "
+                                       "image=(width, height)))")
+        width, height = self.image
+        if self.trials != width * height:
+            raise StratbenchValueError(
+                f"error_image: {self.trials} trials do not cover the {width} x {height} image")
+        exact = self.pixel_exact if self.pixel_exact is not None else self.exact
+        if exact is None:
+            raise StratbenchValueError(f"error_image: integrand {self.integrand} has no exact value")
+        return self.estimates.reshape(height, width) - exact
 
     def __repr__(self) -> str:
         exact = "" if self.exact is None else f", exact={self.exact:.6g}"
@@ -262,6 +297,7 @@ def run_trials(
     memory_budget: int | str | None = None,
     progress: bool | Progress | None = None,
     first_trial: int = 0,
+    image: tuple[int, int] | None = None,
 ) -> TrialResult:
     """Estimate the integral ``trials`` times with ``n`` stratified points each.
 
@@ -300,6 +336,14 @@ def run_trials(
         Index of the first trial: the batch runs trials ``first_trial .. first_trial +
         trials - 1`` of the seed's streams, so a cell split into trial ranges (shards) gives
         the same estimates, in order, as one batch of all its trials.
+    image : (int, int), optional
+        ``(width, height)``: the trials are the pixels of an image, trial t being pixel
+        ``(t mod width, t div width)``; trials ``first_trial .. first_trial + trials - 1``
+        must lie in it. A layout that uses the pixel (``zsobol``) is bound to the image
+        (:meth:`~stratbench.samplers.Sampler.for_image`; the others ignore it: per-pixel
+        independent randomization); an integrand with ``pixel_values`` and ``pixel_exact``
+        (``image_disk``) is evaluated per pixel, any other is the same f in every pixel.
+        :meth:`TrialResult.error_image` then lays the errors out as the image.
 
     Returns
     -------
@@ -311,7 +355,8 @@ def run_trials(
     StratbenchTypeError, StratbenchValueError
         If an argument is invalid: a count below its minimum, an unknown name, a warp that
         does not reach the integrand's domain, a ``progress`` that is neither a bool nor a
-        callable, an ``n`` the layout cannot produce
+        callable, an ``image`` that is not two ints >= 1 or that the trials overrun, an
+        ``n`` the layout cannot produce
         (:class:`~stratbench.core.errors.InadmissibleSampleCount`), or strata of ``n`` too
         fine to hold in ``dtype``.
     MemoryBudgetError
@@ -333,6 +378,14 @@ def run_trials(
     f, layout, density = resolve_cell(integrand, sampler, warp, dim)
     seed, dtype = count(seed, "seed", minimum=0), as_dtype(dtype)
     first_trial = count(first_trial, "first_trial", minimum=0)
+    image = _check_image(image, first_trial, trials)
+    pixel_exact = None
+    pixel_values = None
+    if image is not None:
+        layout = layout.for_image(image)
+        if callable(getattr(f, "pixel_values", None)):
+            pixel_values = f.pixel_values
+            pixel_exact = f.pixel_exact(image)
     layout.check(n, dim)
     layout.check_dtype(n, dim, dtype)
     budget = parse_budget(memory_budget)
@@ -365,7 +418,13 @@ def run_trials(
         keys = shared_keys.take(block, indices, generators if chunk == 0 else None)
         u = layout.sample_chunk(n, dim, chunk, keys, generators, dtype).to(device)
         x = density.forward(u)
-        values = f(x) if density.is_identity else f(x) * density.weight(u, x)
+        if pixel_values is None:
+            values = f(x)
+        else:
+            t = torch.arange(indices.start, indices.stop, dtype=torch.int64)
+            values = pixel_values(x, torch.stack([t % image[0], t // image[0]], -1), image)
+        if not density.is_identity:
+            values = values * density.weight(u, x)
         values = values.to(torch.float64)
         shift = values[:, :1]  # summing h - h[0] keeps f + 1e8 exact to rounding of h itself
         sums = row_sums(values - shift)
@@ -391,7 +450,24 @@ def run_trials(
         warp=density.name, dim=dim, n=n, trials=trials, seed=seed,
         dtype=str(dtype).replace("torch.", ""), exact=f.exact, abs_exact=f.abs_exact,
         block=plan.block, chunks=plan.chunks, workers=plan.workers, peak_bytes=plan.peak_bytes,
+        image=image, pixel_exact=pixel_exact,
     )
+
+
+def _check_image(image, first_trial: int, trials: int) -> tuple[int, int] | None:
+    """``image`` as ``(width, height)``, checked against the trials it must hold."""
+    if image is None:
+        return None
+    if (not isinstance(image, (tuple, list)) or len(image) != 2
+            or any(isinstance(v, bool) or not isinstance(v, int) for v in image)):
+        raise StratbenchTypeError(f"image must be (width, height), two ints >= 1; got {image!r}")
+    width, height = (count(v, f"image[{k}]") for k, v in enumerate(image))
+    if first_trial + trials > width * height:
+        raise StratbenchValueError(
+            f"image {width} x {height} has {width * height} pixels, but the trials run to "
+            f"{first_trial + trials - 1} (first_trial {first_trial} + trials {trials}); "
+            f"trials must be at most width * height")
+    return width, height
 
 
 class _SharedKeys:

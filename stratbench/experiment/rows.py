@@ -8,6 +8,8 @@ from typing import Sequence
 
 import torch
 
+from ..analysis.screen_error import (LOW_FREQUENCY_RADIUS, error_spectrum, low_frequency_error,
+                                     white_share)
 from ..analysis.sweep import COLUMNS, summarise
 from ..core.errors import StratbenchValueError
 from .cells import Cell, CellObjects
@@ -19,6 +21,36 @@ from .shards import ShardResult, run_shard, shards_of
 LABEL_COLUMNS = ["cell", "integrand_label", "layout_label", "warp_label", "additive",
                  "expected_slope", "log_power"]
 CELL_COLUMNS = LABEL_COLUMNS[:4] + COLUMNS + LABEL_COLUMNS[4:]
+#: the key of a row's error image payload (not a table column: the run stores it apart)
+ERROR_IMAGE = "_error_image"
+
+
+def screen_columns(trial) -> dict:
+    """The screen-space columns of a run laid out as an image, and its error image.
+
+    Parameters
+    ----------
+    trial : TrialResult
+        A run with ``image`` set that covers the whole image.
+
+    Returns
+    -------
+    dict
+        ``low_frequency_error`` (share of the error's energy below
+        :data:`~stratbench.analysis.screen_error.LOW_FREQUENCY_RADIUS` of the Nyquist
+        frequency), ``low_frequency_white`` (white noise's expected share), ``error_rms``
+        (root mean square error over the pixels), and under :data:`ERROR_IMAGE` the error
+        image and its radially averaged spectrum as lists.
+    """
+    error = trial.error_image()
+    width, height = trial.image
+    spectrum = error_spectrum(error)
+    return {"low_frequency_error": low_frequency_error(error),
+            "low_frequency_white": white_share(height, width),
+            "error_rms": spectrum.mean_square ** 0.5,
+            ERROR_IMAGE: {"image": [width, height], "radius_cutoff": LOW_FREQUENCY_RADIUS,
+                          "error": error.tolist(), "spectrum_radius": spectrum.radius.tolist(),
+                          "spectrum_power": spectrum.power.tolist()}}
 
 
 def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResult],
@@ -79,6 +111,8 @@ def assemble_row(cell: Cell, experiment: Experiment, results: Sequence[ShardResu
     row.update(cell_discrepancies(sampler, cell.n, cell.dim, experiment.trials,
                                   cell.seed(experiment.seed), experiment.quality,
                                   experiment.dtype))
+    if getattr(experiment, "image", None) is not None:
+        row.update(screen_columns(trial))
     return row
 
 
@@ -103,4 +137,6 @@ def run_cell(cell: Cell, experiment: Experiment, objects: CellObjects | None = N
     """
     objects = objects or CellObjects()
     results = [run_shard(shard) for shard in shards_of(cell, 0, experiment, objects)]
-    return assemble_row(cell, experiment, results, objects)
+    row = assemble_row(cell, experiment, results, objects)
+    row.pop(ERROR_IMAGE, None)
+    return row

@@ -21,7 +21,7 @@ from ..analysis.group_fits import fit_table
 from ..core.errors import StratbenchError
 from ..core.threads import torch_threads
 from .cells import Cell, CellObjects, expand_cells, resolved_ns
-from .rows import CELL_COLUMNS, LABEL_COLUMNS, assemble_row, run_cell
+from .rows import CELL_COLUMNS, ERROR_IMAGE, LABEL_COLUMNS, assemble_row, run_cell
 from .shards import ShardResult
 from .config import Experiment, parse_config, read_yaml
 from .executors import DEFAULT_SHARD_SECONDS, InProcessExecutor
@@ -32,7 +32,7 @@ from .discrepancy_columns import PICTURES_FILE
 from .discrepancy_columns import pictures as quality_pictures
 from ..core.files import write_json
 from ..core.provenance import file_identity
-from .store import COMPLETE, ResultStore, write_pixels
+from .store import COMPLETE, ResultStore, write_error_image, write_pixels
 
 __all__ = ["CELL_COLUMNS", "LABEL_COLUMNS", "Cell", "ExperimentResult", "cells_table",
            "expand_cells", "load_config", "resolved_ns", "run_and_store", "run_cell"]
@@ -256,6 +256,9 @@ def _finish_cell(position: int, cells: list[Cell], experiment: Experiment,
     cell = cells[position]
     results = arrived.pop(position)
     rows[position] = assemble_row(cell, experiment, results, objects)
+    picture = rows[position].pop(ERROR_IMAGE, None)
+    if store is not None and picture is not None:
+        write_error_image(store.root, cell.id, {"key": cell.key, **picture})
     if store is not None:
         store.write_cell(cell.id, cell.key, rows[position], position=position,
                          shards=[r.record() for r in sorted(results, key=lambda r: r.first)])

@@ -59,6 +59,8 @@ class Shard:
         Bytes the engine may use (None: its default).
     threads : int or None
         Torch threads to run with (None: leave the worker's setting).
+    image : (int, int) or None
+        ``(width, height)`` when the trials are the pixels of an image.
     """
 
     position: int
@@ -74,6 +76,7 @@ class Shard:
     device: str
     memory_budget: Any
     threads: int | None = None
+    image: tuple[int, int] | None = None
 
     @property
     def name(self) -> str:
@@ -161,7 +164,8 @@ def shards_of(cell: Cell, position: int, experiment: Experiment, objects: CellOb
         position=position, integrand=objects.integrand(cell.integrand, cell.dim),
         sampler=objects.sampler(cell.layout), warp=objects.warp(cell.integrand, cell.warp),
         dim=cell.dim, n=cell.n, seed=cell.seed(experiment.seed), dtype=experiment.dtype,
-        device=experiment.device, memory_budget=experiment.memory_budget, threads=threads)
+        device=experiment.device, memory_budget=experiment.memory_budget, threads=threads,
+        image=getattr(experiment, "image", None))
     return [Shard(first=first, count=count, **common) for first, count in ranges]
 
 
@@ -207,4 +211,5 @@ def _run_shard_trials(shard: Shard) -> TrialResult:
     return run_trials(
         shard.integrand, shard.sampler, dim=shard.dim, n=shard.n, trials=shard.count,
         seed=shard.seed, warp=shard.warp, dtype=getattr(torch, shard.dtype),
-        device=shard.device, memory_budget=shard.memory_budget, first_trial=shard.first)
+        device=shard.device, memory_budget=shard.memory_budget, first_trial=shard.first,
+        image=shard.image)

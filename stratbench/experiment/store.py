@@ -44,6 +44,8 @@ MANIFEST, CELLS_DIR, CELLS_CSV, CELLS_PARQUET, FITS_CSV, LOCK = (
     "manifest.json", "cells", "cells.csv", "cells.parquet", "fits.csv", "run.lock")
 REPORT, PLOTS_DIR = "report.md", "plots"
 PIXELS_JSON = "pixels.json"
+#: folder of the error images of a run with ``image``, one JSON file per cell
+ERROR_IMAGES_DIR = "error_images"
 INCOMPLETE, COMPLETE = "incomplete", "complete"
 
 
@@ -321,6 +323,51 @@ def read_pixels(root: str | Path) -> dict[str, Any] | None:
     """
     path = Path(root) / PIXELS_JSON
     return json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
+
+
+def write_error_image(root: str | Path, cell_id: str, picture: dict[str, Any]) -> Path:
+    """Write one cell's error image and spectrum into a result directory, atomically.
+
+    Parameters
+    ----------
+    root : str or pathlib.Path
+        The result directory.
+    cell_id : str
+        The cell's id.
+    picture : dict
+        ``key`` (the cell's), ``image``, ``error`` (rows of per-pixel errors),
+        ``spectrum_radius`` and ``spectrum_power``.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written, ``root / "error_images" / "<cell_id>.json"``.
+    """
+    path = Path(root) / ERROR_IMAGES_DIR / f"{cell_id}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_json(path, picture)
+    return path
+
+
+def read_error_images(root: str | Path) -> dict[str, dict[str, Any]]:
+    """Read the stored error images of a result directory.
+
+    Parameters
+    ----------
+    root : str or pathlib.Path
+        The result directory.
+
+    Returns
+    -------
+    dict of str to dict
+        Cell id -> what :func:`write_error_image` wrote, by id; empty for a run without
+        ``image``.
+    """
+    folder = Path(root) / ERROR_IMAGES_DIR
+    if not folder.is_dir():
+        return {}
+    return {path.stem: json.loads(path.read_text(encoding="utf-8"))
+            for path in sorted(folder.glob("*.json"))}
 
 
 class ResultStore:

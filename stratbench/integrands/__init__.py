@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..core.errors import StratbenchTypeError
 from ..core.registry import Registry
-from . import genz, geometric, periodic, polynomial, scenes
+from . import genz, geometric, image_scene, periodic, polynomial, scenes
 from .base import SMOOTHNESS, CallableIntegrand, Integrand
 
 registry: Registry[Integrand] = Registry("integrand")
@@ -38,6 +38,7 @@ register("pixel_lens_time")(scenes.PixelLensTime)
 register("cosine_lobe")(scenes.CosineLobe)
 register("disk_light")(scenes.DiskLight)
 register("periodic_product")(periodic.PeriodicProduct)
+register("image_disk")(image_scene.ImageDisk)
 
 
 def get(name: str, dim: int, **params) -> Integrand:

@@ -19,7 +19,7 @@ from ..core.domains import DEFAULT_WARP
 from ..core.stats import SLOPE_CONFIDENCE
 from ..core.files import atomic_write_text, write_table
 from ..experiment.store import (FITS_CSV, PLOTS_DIR, REPORT, ResultDir, incomplete_note,
-                                read_pixels)
+                                read_error_images, read_pixels)
 from .formatting import frame_table
 from .point_quality import quality_section
 
@@ -284,6 +284,22 @@ def _pixels_section(pixels: dict) -> list[str]:
     return lines
 
 
+def _screen_section(cells: pd.DataFrame) -> list[str]:
+    """The screen-space error table of a run with ``image``."""
+    shown = pd.DataFrame({
+        "integrand": cells["integrand_label"], "dim": cells["dim"], "layout": cells["layout_label"],
+        "n": cells["n"], "per-pixel MSE": (cells["error_rms"] ** 2).map(_sig),
+        "low-frequency error": cells["low_frequency_error"].map(lambda v: f"{v:.4f}"),
+        "white noise": cells["low_frequency_white"].map(lambda v: f"{v:.4f}"),
+    })
+    return ["## Screen-space error", "",
+            "Each cell's trials are the pixels of an image. Low-frequency error: the share of "
+            "the error image's energy below a quarter of the Nyquist frequency (zero frequency "
+            "included); white noise: what errors independent across pixels give on average. "
+            "Per-pixel MSE: the mean over the pixels of the squared error.", "",
+            frame_table(shown), ""]
+
+
 def render_markdown(manifest: dict, cells: pd.DataFrame, fits: pd.DataFrame,
                     pixels: dict | None, plots: list[str], plot_note: str | None = None) -> str:
     """Write the text of report.md from the stored tables.
@@ -360,6 +376,8 @@ def render_markdown(manifest: dict, cells: pd.DataFrame, fits: pd.DataFrame,
     ]
     if pixels:
         lines += _pixels_section(pixels)
+    if "low_frequency_error" in cells:
+        lines += _screen_section(cells)
     if plot_note:
         lines += [f"Plots: {plot_note}", ""]
     for plot in plots:
@@ -405,7 +423,8 @@ def write_report(root: str | Path, fits: pd.DataFrame | None = None) -> Path:
         fits = fit_table(cells)
         write_table(store.path(FITS_CSV), fits)
     pixels = read_pixels(store.root)
-    made, note = _plots.write_plots(store.path(PLOTS_DIR), cells, fits, pixels)
+    made, note = _plots.write_plots(store.path(PLOTS_DIR), cells, fits, pixels,
+                                    read_error_images(store.root))
     relative = [f"{PLOTS_DIR}/{Path(p).name}" for p in made]
     text = render_markdown(manifest, cells, fits, pixels, relative, note)
     text += quality_section(store.root, cells, fits)

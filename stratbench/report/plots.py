@@ -6,7 +6,9 @@ style of :mod:`stratbench.report.style`).
   line's first point;
 * ``speed_<integrand>.png``: RMSE against seconds per trial (speed against error);
 * ``pixels.png``: the dots-into-pixels picture of the CGAFaq entry on stratified sampling, one
-  panel per layout of the config (``pixels.json``; omitted when the directory has none).
+  panel per layout of the config (``pixels.json``; omitted when the directory has none);
+* ``error_images_<integrand>_n<N>.png``: for a run with ``image``, each layout's error image
+  (estimate - exact per pixel) above its radially averaged error spectrum (white noise at 1).
 """
 
 from __future__ import annotations
@@ -176,8 +178,70 @@ def pixels_figure(pixels: dict):
     return fig
 
 
+def error_images_figure(pictures: list[dict]):
+    """Draw error images side by side, each above its radially averaged spectrum.
+
+    Parameters
+    ----------
+    pictures : list of dict
+        Stored error images (:func:`~stratbench.experiment.store.write_error_image`), one per
+        layout, with the cell's ``key``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two rows: each image on its own symmetric colour scale (three times its rms error),
+        the spectra on one log scale.
+    """
+    from matplotlib.figure import Figure
+
+    count = len(pictures)
+    fig = Figure(figsize=(PIXEL_PANEL * count, 2 * PIXEL_PANEL + 0.6), layout="constrained")
+    grid = fig.subplots(2, count, squeeze=False)
+    floor = min(min(p["spectrum_power"]) for p in pictures)
+    ceiling = max(max(p["spectrum_power"]) for p in pictures)
+    for column, picture in enumerate(pictures):
+        error = np.asarray(picture["error"], dtype=float)
+        scale = 3 * float(np.sqrt(np.mean(error**2))) or 1.0
+        top, bottom = grid[0][column], grid[1][column]
+        top.imshow(error, cmap="RdBu_r", vmin=-scale, vmax=scale, origin="lower",
+                   interpolation="nearest")
+        top.set_xticks([])
+        top.set_yticks([])
+        style.title(top, f"{picture['key']['layout']}\nrms {np.sqrt(np.mean(error**2)):.3g}",
+                    size=8)
+        bottom.plot(picture["spectrum_radius"], picture["spectrum_power"], lw=1)
+        bottom.axhline(1.0, color="0.5", lw=0.8, ls="--")
+        bottom.set_yscale("log")
+        bottom.set_ylim(min(floor, 0.5) / 1.5, max(ceiling, 2.0) * 1.5)
+        bottom.set_xlabel("frequency (cycles per image)", fontsize=style.LABEL_SIZE)
+        if column == 0:
+            bottom.set_ylabel("power / mean square", fontsize=style.LABEL_SIZE)
+        bottom.grid(True, alpha=0.3)
+        bottom.tick_params(labelsize=style.LABEL_SIZE - 1)
+    key = pictures[0]["key"]
+    width, height = pictures[0]["image"]
+    fig.suptitle(f"error images of {key['integrand']}, n = {key['n']} per pixel, "
+                 f"{width}×{height} pixels", fontsize=style.TITLE_SIZE)
+    return fig
+
+
+def _error_image_groups(cells: pd.DataFrame, pictures: dict[str, dict]):
+    """(file stem, pictures) per integrand x dim x n, layouts in the cells' order; pictures
+    of cells not in the table (a stale file) are left out."""
+    groups: dict[tuple, list[dict]] = {}
+    for cell in cells["cell"]:
+        picture = pictures.get(cell)
+        if picture is not None:
+            key = picture["key"]
+            groups.setdefault((key["integrand"], key["dim"], key["n"]), []).append(picture)
+    for (integrand, dim, n), shown in groups.items():
+        yield f"error_images_{_slug(integrand)}_d{dim}_n{n}", shown
+
+
 def write_plots(folder: str | Path, cells: pd.DataFrame, fits: pd.DataFrame,
-                pixels: dict | None) -> tuple[list[Path], str | None]:
+                pixels: dict | None, error_images: dict[str, dict] | None = None
+                ) -> tuple[list[Path], str | None]:
     """Write every figure of a report into a folder.
 
     Per integrand a variance and a speed figure; ``pixels.png`` when ``pixels`` has a panel
@@ -193,6 +257,9 @@ def write_plots(folder: str | Path, cells: pd.DataFrame, fits: pd.DataFrame,
         The fits table.
     pixels : dict or None
         The stored dots-into-pixels picture, if any.
+    error_images : dict of str to dict, optional
+        The stored error images by cell id (a run with ``image``); one figure per
+        integrand, dim and n.
 
     Returns
     -------
@@ -215,4 +282,6 @@ def write_plots(folder: str | Path, cells: pd.DataFrame, fits: pd.DataFrame,
         made.append(style.save_png(pixels_figure(pixels), picture))
     else:
         picture.unlink(missing_ok=True)  # a picture left by an earlier report would be stale
+    for stem, shown in _error_image_groups(cells, error_images or {}):
+        made.append(style.save_png(error_images_figure(shown), folder / f"{stem}.png"))
     return made, None

@@ -3,7 +3,8 @@
 Layouts
 -------
 Independent, Jittered, Grid, LatinHypercube, MultiJittered, CorrelatedMultiJittered, Padded,
-Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02: each a
+Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02, SlicedOT,
+GaussianBlueNoise, ZSobol: each a
 :class:`Sampler` subclass, registered under its YAML name (``"jittered"``, ``"sobol"``, ...).
 
 Registry
@@ -46,6 +47,9 @@ from .poisson_disk import PoissonDisk
 from .sobol import Sobol
 from .halton import Halton
 from .pmj02 import PMJ02
+from .sliced_ot import SlicedOT
+from .gaussian_blue_noise import GaussianBlueNoise
+from .zsobol import ZSobol
 
 registry: Registry[Sampler] = Registry("sampler")
 register = registry.register
@@ -70,6 +74,9 @@ register("poisson_disk")(PoissonDisk)
 register("from_file")(FromFile)
 register("halton")(Halton)
 register("pmj02")(PMJ02)
+register("sliced_ot")(SlicedOT)
+register("gaussian_blue_noise")(GaussianBlueNoise)
+register("zsobol")(ZSobol)
 
 
 def resolve(sampler: str | Sampler) -> Sampler:
@@ -102,6 +109,7 @@ def resolve(sampler: str | Sampler) -> Sampler:
 __all__ = ["Sampler", "RandomizedSets", "Stratification",
            "Independent", "Jittered", "Grid", "LatinHypercube", "MultiJittered",
            "CorrelatedMultiJittered", "Padded", "Sobol", "Lattice", "Kronecker",
-           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02",
+           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02", "SlicedOT",
+           "GaussianBlueNoise", "ZSobol",
            "registry", "register", "names", "buildable", "get", "lookup", "parameters",
            "resolve"]

@@ -901,6 +901,25 @@ class Sampler(ABC):
         """Float64 points of shape ``(trials, n, dim)`` in [0, 1), from ``generator`` only."""
         return self._sample_streams(n, dim, [generator] * trials)
 
+    def for_image(self, image: tuple[int, int]) -> "Sampler":
+        """The layout for trials laid out as the pixels of an image.
+
+        A layout that uses the pixel of a set (``zsobol``) returns a copy bound to the image;
+        the default ignores it and returns the layout itself (per-pixel independent
+        randomization).
+
+        Parameters
+        ----------
+        image : (int, int)
+            ``(width, height)``; trial t is pixel ``(t mod width, t div width)``.
+
+        Returns
+        -------
+        Sampler
+            The layout to run the image's trials with.
+        """
+        return self
+
     def __new__(cls, *args, **kwargs):
         # Checked when a layout is built, not when its class is defined: cloudpickle rebuilds
         # a class sent by value (a plugin file's layout on a Dask worker) as an empty class

@@ -13,7 +13,7 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator,
-                      Field, Strict, Tag, model_validator)
+                      Field, Strict, Tag, ValidationInfo, field_validator, model_validator)
 
 from ...core.domains import DEFAULT_WARP
 from ...core.params import integral
@@ -285,6 +285,10 @@ class Experiment(_Strict):
         Torch threads of the run (None: torch's default).
     quality : tuple of str
         Discrepancy kinds whose per-cell mean squared values join ``cells.csv``.
+    image : (int, int) or None
+        ``[width, height]``: each cell's trials are the pixels of an image (trial t is pixel
+        ``(t mod width, t div width)``; ``trials`` must be ``width * height``), and each cell
+        stores its error image, spectrum and ``low_frequency_error``.
     """
 
     name: Name
@@ -304,6 +308,17 @@ class Experiment(_Strict):
     threads: Count | None = None
     #: discrepancy kinds whose per-cell mean squared values join cells.csv
     quality: Annotated[tuple[QualityKind, ...], AfterValidator(_unique)] = ()
+    #: [width, height]: the trials are the pixels of an image
+    image: tuple[Count, Count] | None = None
+
+    @field_validator("image")
+    @classmethod
+    def _image_holds_the_trials(cls, image, info: ValidationInfo):
+        trials = info.data.get("trials")
+        if image is not None and trials is not None and image[0] * image[1] != trials:
+            raise ValueError(f"an image of {image[0]} x {image[1]} pixels needs trials = "
+                             f"{image[0] * image[1]} (one trial per pixel); got trials {trials}")
+        return image
 
     def dims_of(self, integrand: IntegrandEntry) -> tuple[int, ...]:
         """Give the dimensions an integrand runs in.
