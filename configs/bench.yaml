@@ -126,6 +126,13 @@ cluster:                 # Dask scaling; run only when named: --parts cluster (n
   repeats: 7             # interleaved runs on 1 and on 2 workers
   cells: results/layouts/cells.csv   # a run's cells: the projection scales their measured seconds
 
+set_cost:                # seconds per set of the optimized and screen-space layouts
+  layouts: [sliced_ot, gaussian_blue_noise, poisson_disk, zsobol, independent]
+  dim: 2
+  ns: [256, 1024, 4096]
+  trials: 1              # sets per engine call
+  repeats: 3
+
 targets:                 # seconds ratios (lower is faster) unless named otherwise
   independent_vs_naive: 0.8
   independent_vs_raw_rand: 1.1

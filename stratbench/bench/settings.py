@@ -24,12 +24,12 @@ from ..experiment.config.schema import Count, Seed, Trials
 SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
 PARTS = ("memory", "streaming", "throughput", "point_cost", "growth", "precision",
-         "efficiency", "discrepancy", "families", "cluster")
+         "efficiency", "discrepancy", "families", "set_cost", "cluster")
 #: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells
 NAMED_ONLY = ("cluster",)
 #: layouts that "all" leaves out: their cost is an acceptance loop, far from the engine's
 #: per-point cost, and is measured in its own row (:mod:`stratbench.bench.families`)
-OWN_ROWS = ("poisson_disk",)
+OWN_ROWS = ("poisson_disk", "sliced_ot", "gaussian_blue_noise")
 
 
 def _layouts(value):
@@ -112,6 +112,7 @@ SECTIONS = {
         poisson_n=Count, poisson_dim=Annotated[Count, Field(le=4)],
         poisson_radius=Annotated[float, Field(gt=0, le=1)], poisson_sets=Count,
         poisson_repeats=Count, acceptance_ns=list[Count]),
+    "set_cost": dict(layouts=list[str], dim=Count, ns=list[Count], trials=Count, repeats=Count),
     "cluster": dict(trials=Trials, repeats=Count, cells=str),
     "targets": dict(
         layout_vs_independent=Annotated[dict[str, float],
@@ -206,6 +207,7 @@ QUICK = {
     "discrepancy": {"n": 128, "trials": 2, "repeats": 1, "warmup": 0},
     "families": {"cbc_log2_n": 8, "cbc_dims": 4, "cbc_repeats": 1, "poisson_n": 64,
                  "poisson_sets": 2, "poisson_repeats": 1, "acceptance_ns": [16, 64]},
+    "set_cost": {"ns": [64, 128], "repeats": 1},
     "cluster": {"trials": 8, "repeats": 1},
 }
 

@@ -14,13 +14,14 @@ from ..core.files import atomic_write_text, read_table
 from ..experiment.store import MANIFEST, REPORT
 from ..report.formatting import fmt, frame_table
 from . import (cluster, discrepancy_speed, efficiency, families, growth, memory, point_cost, precision,
-               throughput)
+               set_cost, throughput)
 from .settings import load as load_config
 
 #: part name -> :class:`~stratbench.bench.part.Part`, in the order of ``report.md``
 PARTS = {part.name: part for part in (
     throughput.PART, growth.PART, precision.PART, memory.MEMORY, memory.STREAMING,
-    point_cost.PART, efficiency.PART, discrepancy_speed.PART, families.PART, cluster.PART)}
+    point_cost.PART, efficiency.PART, discrepancy_speed.PART, families.PART, set_cost.PART,
+    cluster.PART)}
 #: the manifest's fields shown in the header, in order
 HEADER = ("date", "torch", "numpy", "scipy", "python", "torch_threads", "cpu_count", "cpu",
           "machine", "device", "device_name", "git_commit", "git_dirty", "load_start",

@@ -51,7 +51,7 @@ def _axis_terms(delta: torch.Tensor, inverse: float, k: int) -> tuple[torch.Tens
     """Per axis, the kernel summed over images and its repulsion: ``(sum_m g(delta + m),
     sum_m (delta + m) g(delta + m))`` for ``m = -k .. k``, g = exp(-inverse * t^2)."""
     if k == 0:
-        g = torch.exp(-inverse * delta.square())
+        g = delta.square().mul_(-inverse).exp_()
         return g, delta * g
     offsets = torch.arange(-k, k + 1, dtype=delta.dtype, device=delta.device)
     shifted = delta.unsqueeze(-1) + offsets
@@ -93,16 +93,19 @@ def energy_and_force(points: torch.Tensor, sigma: float, rows: int | None = None
     for first in range(0, n, rows):
         part = points[:, first:first + rows]
         delta = part.unsqueeze(2) - points.unsqueeze(1)  # (sets, rows, n, dim)
-        delta -= delta.round()
+        delta -= torch.round(delta)
         g, push = _axis_terms(delta, inverse, k)
         if dim == 1:
             force[:, first:first + rows] = push.sum(2)
             kernel = g[..., 0]
+        elif dim == 2:
+            force[:, first:first + rows] = (push * g.flip(-1)).sum(2)
+            kernel = g[..., 0] * g[..., 1]
         else:
             # product of the other axes' kernels: prod_l g_l / g_a, without dividing by ~0
-            lead = torch.cumprod(torch.cat([torch.ones_like(g[..., :1]), g[..., :-1]], -1), -1)
-            trail = torch.cumprod(torch.cat([torch.ones_like(g[..., :1]), g.flip(-1)[..., :-1]],
-                                            -1), -1).flip(-1)
+            ones = torch.ones_like(g[..., :1])
+            lead = torch.cumprod(torch.cat([ones, g[..., :-1]], -1), -1)
+            trail = torch.cumprod(torch.cat([ones, g.flip(-1)[..., :-1]], -1), -1).flip(-1)
             force[:, first:first + rows] = (push * lead * trail).sum(2)
             kernel = g.prod(-1)
         energy += kernel.sum((1, 2))

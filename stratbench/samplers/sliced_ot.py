@@ -24,9 +24,11 @@ from .cell_points import uniform_streams
 #: prod |theta_j|); a smaller component is read as this one, which moves a quantile by at most
 #: half of it
 SMALLEST_COMPONENT = 1e-3
-#: Newton steps from the tabulated inverse in d >= 3, and the table's points per direction
-NEWTON_STEPS = 3
-TABLE_POINTS = 257
+#: the table of a projection's CDF in d >= 3: points per direction; Newton steps refine its
+#: linear inverse where a step costs at most 2^NEWTON_MAX_DIM subsets per quantile
+TABLE_POINTS = 65
+NEWTON_STEPS = 2
+NEWTON_MAX_DIM = 4
 #: float64 bytes of one group of sets' random directions (sets are optimized in groups)
 GROUP_BYTES = 2**25
 
@@ -37,13 +39,17 @@ def _subsets(dim: int) -> tuple[torch.Tensor, torch.Tensor]:
     return rows, (-1.0) ** rows.sum(-1)
 
 
-def _sum_cdf(s, corners, signs, scale, dim, density=False):
-    """CDF (or density) of a sum of scaled uniforms at ``s`` (..., m) from its subset corners
-    (..., 2^d) (``Sigma_{j in S} a_j``) and ``scale = d! prod a_j``."""
+def _sum_cdf(s, corners, signs, scale, dim):
+    """CDF and density of a sum of scaled uniforms at ``s`` (..., m), from its subset corners
+    (..., 2^d) (``Sigma_{j in S} a_j``) and ``scale = d! prod a_j``: one pass over the
+    subsets."""
     gap = (s.unsqueeze(-1) - corners.unsqueeze(-2)).clamp_(min=0)
-    power = dim - 1 if density else dim
-    total = (gap.pow_(power) * signs).sum(-1)
-    return total * (dim if density else 1) / scale.unsqueeze(-1)
+    low = gap.clone()
+    for _ in range(dim - 2):  # an integer power by products (faster than pow)
+        low.mul_(gap)
+    density = (low * signs).sum(-1) * (dim / scale.unsqueeze(-1))
+    value = (low.mul_(gap).mul_(signs)).sum(-1) / scale.unsqueeze(-1)
+    return value, density
 
 
 def projected_quantiles(theta: torch.Tensor, n: int) -> torch.Tensor:
@@ -62,8 +68,10 @@ def projected_quantiles(theta: torch.Tensor, n: int) -> torch.Tensor:
         float64 ``(..., n)``, increasing: the quantiles of ``theta . U``, U uniform on the
         cube. In 1D and 2D they are exact (a uniform and a trapezoid); in d >= 3 the closed-form
         CDF of a sum of scaled uniforms, ``F(s) = sum_S (-1)^|S| (s - a_S)_+^d / (d! prod a)``,
-        is inverted by interpolation in a table and Newton steps, each ``|theta_j|`` read as at
-        least :data:`SMALLEST_COMPONENT`.
+        is tabulated at 65 points and inverted linearly, then refined by two Newton steps in
+        d = 3, 4 (to rounding); in d >= 5 the linear inverse is kept (its error is below
+        2e-3 of the projection's range), each ``|theta_j|`` read as at least
+        :data:`SMALLEST_COMPONENT`.
     """
     dim = theta.shape[-1]
     p = (torch.arange(n, dtype=torch.float64, device=theta.device) + 0.5) / n
@@ -87,7 +95,7 @@ def projected_quantiles(theta: torch.Tensor, n: int) -> torch.Tensor:
     scale = math.factorial(dim) * a.prod(-1)
     top = a.sum(-1, keepdim=True)
     grid = top * torch.linspace(0, 1, TABLE_POINTS, dtype=torch.float64, device=theta.device)
-    table = _sum_cdf(grid, corners, signs, scale, dim).clamp_(0, 1)
+    table = _sum_cdf(grid, corners, signs, scale, dim)[0].clamp_(0, 1)
     table = torch.cummax(table, -1).values.contiguous()
     levels = p.expand(*table.shape[:-1], n).contiguous()
     right = torch.searchsorted(table, levels).clamp_(1, TABLE_POINTS - 1)
@@ -96,9 +104,8 @@ def projected_quantiles(theta: torch.Tensor, n: int) -> torch.Tensor:
     s_left, s_right = grid.gather(-1, left), grid.gather(-1, right)
     share = ((levels - f_left) / (f_right - f_left).clamp(min=1e-300)).clamp_(0, 1)
     s = s_left + share * (s_right - s_left)
-    for _ in range(NEWTON_STEPS):
-        value = _sum_cdf(s, corners, signs, scale, dim)
-        slope = _sum_cdf(s, corners, signs, scale, dim, density=True)
+    for _ in range(NEWTON_STEPS if dim <= NEWTON_MAX_DIM else 0):
+        value, slope = _sum_cdf(s, corners, signs, scale, dim)
         step = (value - levels) / slope.clamp(min=1e-12)
         s = torch.minimum(torch.maximum(s - step, s_left), s_right)
     return s + offset
@@ -151,10 +158,10 @@ class SlicedOT(Sampler):
 
     Parameters
     ----------
-    iterations : int, default 128
-        Batches of directions. The authors' code defaults to 4096 batches of 64; the energy
-        falls by a factor of 10 within the first few tens of batches (the convergence table
-        in ``docs/blue-noise.md``).
+    iterations : int, default 64
+        Batches of directions. The authors' code defaults to 4096 batches of 64; here the
+        energy is within 10% of its 512-batch value after 64 batches in 2D (the convergence
+        table in ``docs/blue-noise.md``).
     slices : int, default 32
         Directions per batch.
     device : str, default "cpu"
@@ -187,7 +194,7 @@ class SlicedOT(Sampler):
 
     max_dim = 8
     sorts = True
-    #: 128 batches over (sets, 32, n): the battery draws 5% of its sets
+    #: 64 batches over (sets, 32, n): the battery draws 5% of its sets
     battery_scale = 0.05
     exemptions = {
         "declared_stratification": "an optimized set promises no partition, only a low "
@@ -196,7 +203,7 @@ class SlicedOT(Sampler):
     }
     rate_source = "none: no rate is proven for optimized (sliced optimal transport) sets"
 
-    def __init__(self, iterations: int = 128, slices: int = 32, device: str = "cpu"):
+    def __init__(self, iterations: int = 64, slices: int = 32, device: str = "cpu"):
         self.iterations = positive_int(iterations, "iterations", "sliced_ot")
         self.slices = positive_int(slices, "slices", "sliced_ot")
         self.device = str(torch.device(device))
