@@ -160,8 +160,8 @@ class SlicedOT(Sampler):
     ----------
     iterations : int, default 64
         Batches of directions. The authors' code defaults to 4096 batches of 64; here the
-        energy is within 10% of its 512-batch value after 64 batches in 2D (the convergence
-        table in ``docs/blue-noise.md``).
+        mean energy after 64 batches is within 10% (n = 256) and 16% (n = 1024) of its value
+        after 512 in 2D, 27% in 3D (the convergence table in ``docs/blue-noise.md``).
     slices : int, default 32
         Directions per batch.
     device : str, default "cpu"
@@ -192,7 +192,10 @@ class SlicedOT(Sampler):
        multiple integration", SIAM Journal on Numerical Analysis 13(6), 1976.
     """
 
-    max_dim = 8
+    #: the exact target's CDF has 2^d terms per slice: :func:`projected_quantiles` and
+    #: :func:`transport` take any d up to 8, but as a registered layout the conformance battery
+    #: (300 sets in 5D for marginal uniformity) ran 214 s in 5D; the layout stops at 4D
+    max_dim = 4
     sorts = True
     #: 64 batches over (sets, 32, n): the battery draws 5% of its sets
     battery_scale = 0.05
@@ -233,7 +236,7 @@ class SlicedOT(Sampler):
         n : int
             Points per set.
         dim : int
-            Dimension of the cube, at most 8.
+            Dimension of the cube, at most 8 (the layout itself stops at 4).
         generators : list of torch.Generator
             One CPU stream per set.
 
