@@ -421,3 +421,44 @@ def as_tensor(values, like: torch.Tensor) -> torch.Tensor:
 @functools.lru_cache(maxsize=4096)
 def _constant(values, dtype: torch.dtype, device: torch.device) -> torch.Tensor:
     return torch.as_tensor(values, dtype=dtype, device=device)
+
+
+def torch_device(value, name: str, owner: str) -> str:
+    """Check a torch device name (``"cpu"``, ``"cuda"``, ``"cuda:1"``, ...).
+
+    Parameters
+    ----------
+    value : object
+        The value supplied by the user.
+    name : str
+        The parameter's YAML name, used in messages.
+    owner : str
+        The registered name of the layout, used in messages.
+
+    Returns
+    -------
+    str
+        The device as torch writes it.
+
+    Raises
+    ------
+    StratbenchTypeError
+        If ``value`` is not a string or a ``torch.device``.
+    StratbenchValueError
+        If torch does not know the device, or it is not a CPU, CUDA or MPS device this
+        machine has.
+    """
+    if not isinstance(value, (str, torch.device)):
+        raise StratbenchTypeError(f"{owner}: {name} must be a device name such as 'cpu' or "
+                                  f"'cuda', got {value!r}")
+    try:
+        device = torch.device(value)
+    except (RuntimeError, ValueError) as exc:
+        raise StratbenchValueError(f"{owner}: {name} {value!r} is not a torch device "
+                                   f"(e.g. 'cpu', 'cuda', 'cuda:0')") from exc
+    usable = {"cpu": True, "cuda": torch.cuda.is_available(),
+              "mps": bool(getattr(torch.backends, "mps", None)) and torch.backends.mps.is_available()}
+    if not usable.get(device.type, False):
+        raise StratbenchValueError(f"{owner}: {name} {value!r} is not a device this machine can "
+                                   f"compute on (cpu{', cuda' if usable['cuda'] else ''})")
+    return str(device)

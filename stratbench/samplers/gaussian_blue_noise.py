@@ -15,7 +15,7 @@ import math
 
 import torch
 
-from ..core.params import count, positive_int, real
+from ..core.params import count, positive_int, real, torch_device
 from .base import Sampler
 from .cell_points import uniform_streams
 
@@ -189,8 +189,9 @@ class GaussianBlueNoise(Sampler):
     """
 
     max_dim = 8
-    #: O(n^2) per step: the battery draws 5% of its sets
-    battery_scale = 0.05
+    #: O(n^2) per step: the battery draws 2% of its sets (its minimums: 50 per box case, 300
+    #: for marginal uniformity)
+    battery_scale = 0.02
     exemptions = {
         "declared_stratification": "an optimized set promises no partition, only a low "
                                    "Gaussian energy on the torus",
@@ -203,7 +204,7 @@ class GaussianBlueNoise(Sampler):
         self.iterations = positive_int(iterations, "iterations", "gaussian_blue_noise")
         self.sigma = real(sigma, "sigma", "gaussian_blue_noise", low=0.0, low_open=True)
         self.step = real(step, "step", "gaussian_blue_noise", low=0.0, low_open=True)
-        self.device = str(torch.device(device))
+        self.device = torch_device(device, "device", self.name)
 
     def expected_slope(self, smoothness, dim, additive=False):
         return None

@@ -16,7 +16,7 @@ import math
 
 import torch
 
-from ..core.params import count, positive_int
+from ..core.params import count, positive_int, torch_device
 from .base import Sampler
 from .cell_points import uniform_streams
 
@@ -197,8 +197,9 @@ class SlicedOT(Sampler):
     #: (300 sets in 5D for marginal uniformity) ran 214 s in 5D; the layout stops at 4D
     max_dim = 4
     sorts = True
-    #: 64 batches over (sets, 32, n): the battery draws 5% of its sets
-    battery_scale = 0.05
+    #: 64 batches over (sets, 32, n): the battery draws 2% of its sets (its minimums: 50 per
+    #: box case, 300 for marginal uniformity)
+    battery_scale = 0.02
     exemptions = {
         "declared_stratification": "an optimized set promises no partition, only a low "
                                    "transport energy to the uniform cube",
@@ -209,7 +210,7 @@ class SlicedOT(Sampler):
     def __init__(self, iterations: int = 64, slices: int = 32, device: str = "cpu"):
         self.iterations = positive_int(iterations, "iterations", "sliced_ot")
         self.slices = positive_int(slices, "slices", "sliced_ot")
-        self.device = str(torch.device(device))
+        self.device = torch_device(device, "device", self.name)
 
     def expected_slope(self, smoothness, dim, additive=False):
         return None
