@@ -10,9 +10,9 @@ description: >
   Sliced optimal transport and Gaussian blue noise sets against Poisson disk, jittered and
   scrambled Sobol' points: power spectra, centered discrepancy and variance slopes in 2D.
 seed: 25
-trials: 48
+trials: 32
 dims: [2]
-ns: [16, 64, 256]
+ns: {min: 16, max: 128, count: 4}   # rounded per layout (jittered: squares, sobol: powers of 2)
 quality: [centered]
 integrands:
   - name: product_exp
@@ -21,6 +21,7 @@ integrands:
 layouts:
   - name: sliced_ot
   - name: gaussian_blue_noise
+    iterations: 32         # the 2D energy is flat after 16 steps (docs/blue-noise.md)
   - name: poisson_disk
     radius: 0.75
   - name: jittered
