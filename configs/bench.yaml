@@ -159,6 +159,12 @@ cluster:                 # Dask scaling; run only when named: --parts cluster (n
 startup:                 # fresh interpreters: import torch / stratbench, --help, list (bench.startup)
   repeats: 9             # interleaved rounds; medians
   warmup: 1              # rounds first, not timed (the OS file cache)
+set_cost:                # seconds per set of the optimized and screen-space layouts
+  layouts: [sliced_ot, gaussian_blue_noise, poisson_disk, zsobol, independent]
+  dim: 2
+  ns: [256, 1024, 4096]
+  trials: 1              # sets per engine call
+  repeats: 3
 
 targets:                 # seconds ratios (lower is faster) unless named otherwise
   independent_vs_naive: 0.8

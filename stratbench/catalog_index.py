@@ -8,6 +8,11 @@ CATALOG = {'layouts': [('correlated_multi_jittered',
               "path, randomize='none'",
               'Point sets from ``.dat``/``.csv``/``.npy`` files: one per trial, or one '
               'randomized.'),
+             ('gaussian_blue_noise',
+              "iterations=64, sigma=1.0, step=0.25, device='cpu'",
+              'Gaussian blue noise sets [1]_: n uniform points on the torus, then '
+              '``iterations`` gradient steps on the energy of a Gaussian kernel between all '
+              'pairs (periodic images).'),
              ('grid',
               'strata=2',
               'Fixed strata: M cells per axis, each holding n / M^dim uniform points.'),
@@ -58,10 +63,21 @@ CATALOG = {'layouts': [('correlated_multi_jittered',
               "engine='Sobol'",
               'A ``scipy.stats.qmc`` engine, run with a fresh engine per trial seeded from the '
               'trial.'),
+             ('sliced_ot',
+              "iterations=64, slices=32, device='cpu'",
+              'Sliced optimal transport sets [1]_: ``iterations`` batches of ``slices`` random '
+              'directions move n uniform points towards the uniform cube, then a random '
+              'toroidal shift.'),
              ('sobol',
               "scramble='lms'",
               "Sobol' points, n = 2^m <= 2^30, in up to 21201 dimensions; one randomization "
-              'per trial.')],
+              'per trial.'),
+             ('zsobol',
+              'image=None',
+              "ZSobol sets [1]_ [2]_: n = 2^m samples per pixel, pixel p holding the Sobol' "
+              'points whose indices are ``(Morton(p) << m) | i``, i < n, after a keyed random '
+              "permutation of every base-4 digit (pbrt-v4's ``GetSampleIndex``), then Burley's "
+              'hash-based Owen scramble [3]_.')],
  'integrands': [('asian_geometric',
                  's0=100.0, strike=100.0, rate=0.05, volatility=0.2, maturity=1.0, '
                  "construction='standard'",
@@ -108,6 +124,11 @@ CATALOG = {'layouts': [('correlated_multi_jittered',
                  'normal=None, offset=0.0',
                  'Half-space indicator: f(x) = 1[n.(x - 1/2) > offset], n the normalised '
                  '``normal``.'),
+                ('image_disk',
+                 'center=(0.5, 0.5), radius=0.35',
+                 'A disk in the image plane [0, 1]^2, seen through each pixel: pixel (px, py) '
+                 'integrates ``1[|X - center| < radius]`` over its footprint, X the '
+                 'image-plane point.'),
                 ('ishigami',
                  'a=7.0, b=0.1',
                  'The Ishigami function ``sin y1 + a sin^2 y2 + b y3^4 sin y1`` on ``[-pi, '

@@ -24,13 +24,13 @@ from ..experiment.config.schema import Count, Seed, Trials
 SHIPPED = Path(__file__).resolve().parents[2] / "configs" / "bench.yaml"
 #: in the order they run (memory first, while this process is small: see bench.memory)
 PARTS = ("memory", "streaming", "throughput", "generation", "point_cost", "growth", "precision",
-         "efficiency", "discrepancy", "families", "tolerance", "startup", "cluster")
+         "efficiency", "discrepancy", "families", "tolerance", "set_cost", "startup", "cluster")
 #: run only when named in ``--parts``: minutes of Dask clusters, on a layouts run's cells; and
 #: the start-up times (fresh interpreters, a minute or so of importing torch)
 NAMED_ONLY = ("cluster", "startup")
 #: layouts that "all" leaves out: their cost is an acceptance loop, far from the engine's
 #: per-point cost, and is measured in its own row (:mod:`stratbench.bench.families`)
-OWN_ROWS = ("poisson_disk",)
+OWN_ROWS = ("poisson_disk", "sliced_ot", "gaussian_blue_noise")
 
 
 def _layouts(value):
@@ -123,6 +123,7 @@ SECTIONS = {
         integrands=Annotated[list[str], Field(min_length=1)], dim=Count, layouts=Layouts,
         tolerances=Annotated[list[Positive], Field(min_length=1)], replicates=Trials,
         level=Annotated[float, Field(gt=0, lt=1)], runs=Count, max_n=Count),
+    "set_cost": dict(layouts=list[str], dim=Count, ns=list[Count], trials=Count, repeats=Count),
     "cluster": dict(trials=Trials, repeats=Count, cells=str),
     "startup": dict(repeats=Count, warmup=Seed),
     "targets": dict(
@@ -227,6 +228,7 @@ QUICK = {
     "families": {"cbc_log2_n": 8, "cbc_dims": 4, "cbc_repeats": 1, "poisson_n": 64,
                  "poisson_sets": 2, "poisson_repeats": 1, "acceptance_ns": [16, 64]},
     "tolerance": {"tolerances": [1e-2, 1e-3], "runs": 2, "max_n": 1024},
+    "set_cost": {"ns": [64, 128], "repeats": 1},
     "cluster": {"trials": 8, "repeats": 1},
 }
 

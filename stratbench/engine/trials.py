@@ -68,6 +68,12 @@ class TrialResult:
     technique : str
         The technique's label (:attr:`stratbench.techniques.Technique.label`), ``"plain"``
         without one.
+    image : (int, int) or None
+        ``(width, height)`` when the trials are the pixels of an image (trial t is pixel
+        ``(t mod width, t div width)``), else None.
+    pixel_exact : torch.Tensor or None
+        float64 ``(height, width)``: each pixel's exact value, for an integrand whose value
+        depends on the pixel (else None: every pixel's exact value is :attr:`exact`).
     mean : float
         Mean of the trial estimates (a property).
     variance : float
@@ -95,6 +101,34 @@ class TrialResult:
     workers: int = field(default=1, compare=False)
     peak_bytes: int = field(default=0, compare=False)
     technique: str = "plain"
+    image: tuple[int, int] | None = None
+    pixel_exact: torch.Tensor | None = field(default=None, compare=False)
+
+    def error_image(self) -> torch.Tensor:
+        """The error of every pixel: estimate minus exact value, laid out as the image.
+
+        Returns
+        -------
+        torch.Tensor
+            float64 ``(height, width)``; trial t at row ``t div width``, column
+            ``t mod width``.
+
+        Raises
+        ------
+        StratbenchValueError
+            If the run had no image, did not cover all of it, or has no exact value.
+        """
+        if self.image is None:
+            raise StratbenchValueError("error_image: the run has no image (run_trials(..., "
+                                       "image=(width, height)))")
+        width, height = self.image
+        if self.trials != width * height:
+            raise StratbenchValueError(
+                f"error_image: {self.trials} trials do not cover the {width} x {height} image")
+        exact = self.pixel_exact if self.pixel_exact is not None else self.exact
+        if exact is None:
+            raise StratbenchValueError(f"error_image: integrand {self.integrand} has no exact value")
+        return self.estimates.reshape(height, width) - exact
 
     def __repr__(self) -> str:
         exact = "" if self.exact is None else f", exact={self.exact:.6g}"
@@ -271,6 +305,7 @@ def run_trials(
     progress: bool | Progress | None = None,
     first_trial: int = 0,
     technique=None,
+    image: tuple[int, int] | None = None,
 ) -> TrialResult:
     """Estimate the integral ``trials`` times with ``n`` stratified points each.
 
@@ -315,6 +350,14 @@ def run_trials(
         None is ``plain``, the mean of ``f(T(u)) / p(T(u))``. ``n`` always counts integrand
         evaluations; a technique's parts draw from streams of their own, each a function of
         ``(seed, trial)``, so the guarantees above hold for every technique.
+    image : (int, int), optional
+        ``(width, height)``: the trials are the pixels of an image, trial t being pixel
+        ``(t mod width, t div width)``; trials ``first_trial .. first_trial + trials - 1``
+        must lie in it. A layout that uses the pixel (``zsobol``) is bound to the image
+        (:meth:`~stratbench.samplers.Sampler.for_image`; the others ignore it: per-pixel
+        independent randomization); an integrand with ``pixel_values`` and ``pixel_exact``
+        (``image_disk``) is evaluated per pixel, any other is the same f in every pixel.
+        :meth:`TrialResult.error_image` then lays the errors out as the image.
 
     Returns
     -------
@@ -326,7 +369,8 @@ def run_trials(
     StratbenchTypeError, StratbenchValueError
         If an argument is invalid: a count below its minimum, an unknown name, a warp that
         does not reach the integrand's domain, a ``progress`` that is neither a bool nor a
-        callable, an ``n`` the layout cannot produce
+        callable, an ``image`` that is not two ints >= 1 or that the trials overrun, an
+        ``n`` the layout cannot produce
         (:class:`~stratbench.core.errors.InadmissibleSampleCount`), or strata of ``n`` too
         fine to hold in ``dtype``.
     MemoryBudgetError
@@ -353,6 +397,14 @@ def run_trials(
     f, layout, density = resolve_cell(integrand, sampler, warp, dim)
     seed, dtype = count(seed, "seed", minimum=0), as_dtype(dtype)
     first_trial = count(first_trial, "first_trial", minimum=0)
+    image = _check_image(image, first_trial, trials)
+    pixels = None  # (f.pixel_values, image) for an integrand that depends on the pixel
+    pixel_exact = None
+    if image is not None:
+        layout = layout.for_image(image)
+        if callable(getattr(f, "pixel_values", None)):
+            pixels = (f.pixel_values, image)
+            pixel_exact = f.pixel_exact(image)
     if method.name == _techniques.DEFAULT_TECHNIQUE:
         layout.check(n, dim)
     parts = method.parts(n, layout, dim)
@@ -388,7 +440,7 @@ def run_trials(
         offset = done
         part_report = None if report is None else (
             lambda points, _total, offset=offset: report(offset + points, total))
-        means.append(_run_part(method, index, part, plan, f, density, dim, n, trials,
+        means.append(_run_part(method, index, part, plan, f, pixels, density, dim, n, trials,
                                _techniques.part_seed(seed, part.stream), first_trial, dtype, device,
                                part_report, where, budget))
         done += part.n * trials
@@ -405,12 +457,25 @@ def run_trials(
         warp=density.name, dim=dim, n=n, trials=trials, seed=seed,
         dtype=str(dtype).replace("torch.", ""), exact=f.exact, abs_exact=f.abs_exact,
         block=plan.block, chunks=plan.chunks, workers=plan.workers,
-        peak_bytes=max(p.peak_bytes for p in plans), technique=method.label,
+        peak_bytes=max(p.peak_bytes for p in plans), technique=method.label, image=image,
+        pixel_exact=pixel_exact,
     )
 
 
-def _run_part(method, index, part, plan, f, density, dim, n, trials, seed, first_trial, dtype,
-              device, report, where, budget) -> torch.Tensor:
+def _at_pixels(f, pixels, indices: range):
+    """``f`` itself, or for an integrand that depends on the pixel (``pixels`` is
+    ``(pixel_values, image)``) the callable of a unit's trials ``indices``: trial t is pixel
+    ``(t mod width, t div width)``."""
+    if pixels is None:
+        return f
+    pixel_values, image = pixels
+    t = torch.arange(indices.start, indices.stop, dtype=torch.int64)
+    where = torch.stack([t % image[0], t // image[0]], -1)
+    return lambda x: pixel_values(x, where, image)
+
+
+def _run_part(method, index, part, plan, f, pixels, density, dim, n, trials, seed, first_trial,
+              dtype, device, report, where, budget) -> torch.Tensor:
     """The per-trial means ``(trials, s)`` of one part's statistics: the part's points drawn
     chunk by chunk from the streams of ``(seed, trial, chunk)``, each chunk's statistics
     summed in an order fixed by the chunk's length, the chunk means weighted by their sizes."""
@@ -433,7 +498,7 @@ def _run_part(method, index, part, plan, f, density, dim, n, trials, seed, first
         out = buffers.take((sets, length, part.dim)) if buffers is not None else None
         u = layout.sample_chunk(part.n, part.dim, chunk, keys, generators, dtype,
                                 out=out).to(device)
-        values, x = method.statistics(index, f, density, u)  # (rows, m, s)
+        values, x = method.statistics(index, _at_pixels(f, pixels, indices), density, u)
         values = values.transpose(1, 2)  # (rows, s, m)
         rows, stats, points = values.shape
         shift = values[:, :, :1]  # summing h - h[0] keeps f + 1e8 exact to rounding of h itself
@@ -475,6 +540,22 @@ class _UnitBuffers:
         if flat is None or flat.numel() < size:
             flat = self.local.flat = torch.empty(size, dtype=self.dtype, device=self.device)
         return flat[:size].view(shape)
+
+
+def _check_image(image, first_trial: int, trials: int) -> tuple[int, int] | None:
+    """``image`` as ``(width, height)``, checked against the trials it must hold."""
+    if image is None:
+        return None
+    if (not isinstance(image, (tuple, list)) or len(image) != 2
+            or any(isinstance(v, bool) or not isinstance(v, int) for v in image)):
+        raise StratbenchTypeError(f"image must be (width, height), two ints >= 1; got {image!r}")
+    width, height = (count(v, f"image[{k}]") for k, v in enumerate(image))
+    if first_trial + trials > width * height:
+        raise StratbenchValueError(
+            f"image {width} x {height} has {width * height} pixels, but the trials run to "
+            f"{first_trial + trials - 1} (first_trial {first_trial} + trials {trials}); "
+            f"trials must be at most width * height")
+    return width, height
 
 
 class _SharedKeys:

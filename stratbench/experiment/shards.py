@@ -61,6 +61,8 @@ class Shard:
         Torch threads to run with (None: leave the worker's setting).
     technique : Technique or None
         The cell's technique (None: plain).
+    image : (int, int) or None
+        ``(width, height)`` when the trials are the pixels of an image.
     """
 
     position: int
@@ -77,6 +79,7 @@ class Shard:
     memory_budget: Any
     threads: int | None = None
     technique: Any = None
+    image: tuple[int, int] | None = None
 
     @property
     def name(self) -> str:
@@ -165,7 +168,8 @@ def shards_of(cell: Cell, position: int, experiment: Experiment, objects: CellOb
         sampler=objects.sampler(cell.layout), warp=objects.warp(cell.integrand, cell.warp),
         technique=objects.technique(cell.technique),
         dim=cell.dim, n=cell.n, seed=cell.seed(experiment.seed), dtype=experiment.dtype,
-        device=experiment.device, memory_budget=experiment.memory_budget, threads=threads)
+        device=experiment.device, memory_budget=experiment.memory_budget, threads=threads,
+        image=getattr(experiment, "image", None))
     return [Shard(first=first, count=count, **common) for first, count in ranges]
 
 
@@ -212,4 +216,4 @@ def _run_shard_trials(shard: Shard) -> TrialResult:
         shard.integrand, shard.sampler, dim=shard.dim, n=shard.n, trials=shard.count,
         seed=shard.seed, warp=shard.warp, dtype=getattr(torch, shard.dtype),
         device=shard.device, memory_budget=shard.memory_budget, first_trial=shard.first,
-        technique=shard.technique)
+        technique=shard.technique, image=shard.image)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..core.errors import StratbenchTypeError
 from ..core.registry import Registry
-from . import asian_option, genz, geometric, periodic, polynomial, qmc_classics, scenes
+from . import asian_option, genz, geometric, image_scene, periodic, polynomial, qmc_classics, scenes
 from .base import SMOOTHNESS, CallableIntegrand, Integrand
 
 registry: Registry[Integrand] = Registry("integrand")
@@ -43,6 +43,7 @@ register("sobol_g")(qmc_classics.SobolG)
 register("morokoff_caflisch")(qmc_classics.MorokoffCaflisch)
 register("ishigami")(qmc_classics.Ishigami)
 register("asian_geometric")(asian_option.AsianGeometric)
+register("image_disk")(image_scene.ImageDisk)
 
 
 def get(name: str, dim: int, **params) -> Integrand:

@@ -3,8 +3,9 @@
 Layouts
 -------
 Independent, Jittered, Grid, LatinHypercube, MultiJittered, CorrelatedMultiJittered, Padded,
-Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02, ScipyQMC
-(any ``scipy.stats.qmc`` engine), QMCPyPoints (QMCPy's distributions): each a
+Sobol, Lattice, Kronecker, OrthogonalArray, PoissonDisk, FromFile, Halton, PMJ02, SlicedOT,
+GaussianBlueNoise, ZSobol, ScipyQMC (any ``scipy.stats.qmc`` engine), QMCPyPoints (QMCPy's
+distributions): each a
 :class:`Sampler` subclass, registered under its YAML name (``"jittered"``, ``"sobol"``, ...).
 
 Registry
@@ -51,6 +52,9 @@ from .halton import Halton
 from .pmj02 import PMJ02
 from .scipy_qmc import ScipyQMC
 from .qmcpy_points import QMCPyPoints
+from .sliced_ot import SlicedOT
+from .gaussian_blue_noise import GaussianBlueNoise
+from .zsobol import ZSobol
 
 registry: Registry[Sampler] = Registry("sampler")
 register = registry.register
@@ -75,6 +79,9 @@ register("poisson_disk")(PoissonDisk)
 register("from_file")(FromFile)
 register("halton")(Halton)
 register("pmj02")(PMJ02)
+register("sliced_ot")(SlicedOT)
+register("gaussian_blue_noise")(GaussianBlueNoise)
+register("zsobol")(ZSobol)
 register("scipy")(ScipyQMC)
 if importlib.util.find_spec("qmcpy") is not None:  # the qmcpy extra (imported when used)
     register("qmcpy")(QMCPyPoints)
@@ -110,6 +117,7 @@ def resolve(sampler: str | Sampler) -> Sampler:
 __all__ = ["Sampler", "RandomizedSets", "Stratification",
            "Independent", "Jittered", "Grid", "LatinHypercube", "MultiJittered",
            "CorrelatedMultiJittered", "Padded", "Sobol", "Lattice", "Kronecker",
-           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02", "ScipyQMC", "QMCPyPoints",
+           "OrthogonalArray", "PoissonDisk", "FromFile", "Halton", "PMJ02", "SlicedOT",
+           "GaussianBlueNoise", "ZSobol", "ScipyQMC", "QMCPyPoints",
            "registry", "register", "names", "buildable", "get", "lookup", "parameters",
            "resolve"]

@@ -13,7 +13,7 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator,
-                      Field, Strict, Tag, model_validator)
+                      Field, Strict, Tag, ValidationInfo, field_validator, model_validator)
 
 from ...core.domains import DEFAULT_WARP
 #: the technique of a config that names none (the plain estimate)
@@ -325,6 +325,10 @@ class Experiment(_Strict):
         ``ci_high``), in (0, 1); default 0.95.
     coverage : CoverageSpec or None
         The replicate counts whose interval coverage joins ``cells.csv`` (None: not measured).
+    image : (int, int) or None
+        ``[width, height]``: each cell's trials are the pixels of an image (trial t is pixel
+        ``(t mod width, t div width)``; ``trials`` must be ``width * height``), and each cell
+        stores its error image, spectrum and ``low_frequency_error``.
     """
 
     name: Name
@@ -349,6 +353,17 @@ class Experiment(_Strict):
     confidence: Level = 0.95
     #: replicate intervals whose coverage each cell measures
     coverage: CoverageSpec | None = None
+    #: [width, height]: the trials are the pixels of an image
+    image: tuple[Count, Count] | None = None
+
+    @field_validator("image")
+    @classmethod
+    def _image_holds_the_trials(cls, image, info: ValidationInfo):
+        trials = info.data.get("trials")
+        if image is not None and trials is not None and image[0] * image[1] != trials:
+            raise ValueError(f"an image of {image[0]} x {image[1]} pixels needs trials = "
+                             f"{image[0] * image[1]} (one trial per pixel); got trials {trials}")
+        return image
 
     def dims_of(self, integrand: IntegrandEntry) -> tuple[int, ...]:
         """Give the dimensions an integrand runs in.
