@@ -24,6 +24,9 @@ SPECIAL = {
     "bench": ["-m", "stratbench", "bench", "--config", "configs/bench.yaml", "--out",
               "results/bench", "--quiet"],
     "selfcheck": ["-m", "stratbench.selfcheck", "results/selfcheck/report.md"],
+    "compare_example": ["-m", "stratbench", "compare", "latin_rows", "--plugin",
+                        "examples/my_layouts.py", "--suite", "quick", "--out",
+                        "results/compare_example", "--force", "--quiet"],
     "site": ["-m", "stratbench", "site", "results", "--out", "results/site"],
 }
 #: the result that is made from the others, so it comes last in every regeneration

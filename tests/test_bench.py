@@ -275,7 +275,7 @@ def test_report_and_manifest(bench_dir):
         assert manifest[key] is not None
     assert set(manifest["parts"]) == {"throughput", "generation", "point_cost", "growth",
                                       "precision", "efficiency", "discrepancy", "families",
-                                      "tolerance"}
+                                      "tolerance", "set_cost"}
     stored, limits = load(bench_dir), manifest["config"]["targets"]
     checks = [c for part in PARTS.values() if part.targets for c in part.targets(stored, limits)]
     assert checks and all(c.passed in (True, False, None) for c in checks)

@@ -40,10 +40,12 @@ def test_conformance(name, check):
 
 def test_every_layout_that_partitions_declares_its_stratification():
     """The stratification check cannot pass vacuously: only the layouts that promise no
-    partition (plain Monte Carlo, a Kronecker sequence, a Poisson disk set) are exempt."""
+    partition (plain Monte Carlo, a Kronecker sequence, a Poisson disk set, the optimized
+    blue-noise sets) are exempt."""
     exempt = {name for name in SAMPLERS
               if "declared_stratification" in sb.samplers.get(name).exemptions}
-    assert exempt == {"independent", "kronecker", "poisson_disk"}
+    assert exempt == {"independent", "kronecker", "poisson_disk", "sliced_ot",
+                      "gaussian_blue_noise"}
     for name in SAMPLERS:
         sampler = sb.samplers.get(name)
         if name not in exempt:

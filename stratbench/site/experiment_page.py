@@ -32,6 +32,8 @@ FIT_COLUMNS = [
 #: (column, label) of the filters above the cells and fits tables
 FILTERS = [("layout_label", "layout"), ("integrand_label", "integrand"), ("dim", "dim"),
            ("warp_label", "warp")]
+#: (leaderboard.csv column, filter label) of a comparison's ranking
+LEADERBOARD_FILTERS = [("smoothness", "class"), ("dim", "dim"), ("layout", "layout")]
 #: rows shown of a table that is neither cells.csv nor fits.csv
 OTHER_TABLE_ROWS = 300
 VERDICT_CLASSES = {"verdict": "verdict", "asymptotic_verdict": "verdict"}
@@ -111,6 +113,11 @@ def experiment_page(folder: ResultFolder) -> str:
         the site's assets one level up.
     """
     sections = []
+    if folder.leaderboard is not None:
+        sections.append(("leaderboard", "Leaderboard",
+                         filters("leaderboard-table", folder.leaderboard, LEADERBOARD_FILTERS) +
+                         html_table("leaderboard-table", folder.leaderboard,
+                                    columns_of(folder.leaderboard), classes=VERDICT_CLASSES)))
     if folder.fits is not None:
         sections.append(("fits", "Fits and verdicts",
                          filters("fits-table", folder.fits, FILTERS) +

@@ -91,6 +91,8 @@ class ResultFolder:
         ``cells.csv``.
     fits : Table or None
         ``fits.csv``.
+    leaderboard : Table or None
+        ``leaderboard.csv`` (a ``stratbench compare`` run's ranking).
     tables : list of Table
         The folder's other CSV tables, by name.
     pictures : dict of str to list of pathlib.Path
@@ -110,6 +112,7 @@ class ResultFolder:
     status: str = ""
     cells: Table | None = None
     fits: Table | None = None
+    leaderboard: Table | None = None
     tables: list[Table] = field(default_factory=list)
     pictures: dict[str, list[Path]] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
@@ -225,6 +228,7 @@ def read_folder(path: Path) -> ResultFolder:
         status=_text(manifest.get("status")),
         cells=tables.pop("cells.csv", None),
         fits=tables.pop("fits.csv", None),
+        leaderboard=tables.pop("leaderboard.csv", None),
         tables=list(tables.values()),
         pictures={kind: pictures[kind] for kind in order if kind in pictures},
         files=sorted(p for p in path.iterdir()

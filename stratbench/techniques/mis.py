@@ -80,7 +80,7 @@ class MultipleImportance(Technique):
     ...                                       {"name": "power", "alpha": 0.5}])
     >>> f = lambda x: 3 * x[..., 0] ** 2 + 0.5 * x[..., 0] ** -0.5
     >>> res = sb.run_trials(f, "jittered", dim=1, n=256, trials=100, seed=0, technique=mis)
-    >>> abs(res.mean - 2.0) < 5 * res.stderr
+    >>> abs(res.mean - 2.0) < 1e-9  # the balance heuristic is exact for this f
     True
     """
 
