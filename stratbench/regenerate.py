@@ -2,7 +2,8 @@
 
 Each experiment folder ``results/<name>/`` (a ``cells.csv`` beside it) is the run of
 ``configs/<name>.yaml``; ``results/bench/`` is ``stratbench bench``; ``results/selfcheck/``
-is :mod:`stratbench.selfcheck`; ``results/site/`` is ``stratbench site``, the static site of
+is :mod:`stratbench.selfcheck`; ``results/compare_example/`` is ``stratbench compare`` of the
+example plugin layout (``examples/my_layouts.py``); ``results/site/`` is ``stratbench site``, the static site of
 all of them, rebuilt last whatever else ran. Each runs in a fresh process, one after another, from the
 checkout's root, and records the commit it ran on (a tree with changes outside ``results/``
 is refused first, so that every manifest names a commit that holds the code that made it).
