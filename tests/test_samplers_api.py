@@ -46,6 +46,9 @@ def test_every_layout_states_its_theory_apart_from_its_docstrings():
     default = samplers.Sampler.rate_source
     for name in samplers.registry.registered():
         cls = samplers.lookup(name)
-        assert cls.rate_source != default, f"{name} states no theory of its own"
-        assert len(cls.rate_source) <= 320, f"{name}: rate_source is {len(cls.rate_source)} chars"
+        source = cls.rate_source
+        if isinstance(source, property):  # a foreign engine states its twin's theory per instance
+            source = samplers.get(name).rate_source
+        assert source != default, f"{name} states no theory of its own"
+        assert len(source) <= 320, f"{name}: rate_source is {len(source)} chars"
     assert sb.samplers.Sobol.rate_source in sb.analysis.theory.theory_table(["sobol"])
