@@ -8,6 +8,7 @@ pipeline (pandas, pydantic), so the command line starts at once.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 
 from .core.errors import (ConfigError, InadmissibleSampleCount, NonFiniteValueError,
                           StratbenchError, StratbenchTypeError, StratbenchValueError,
@@ -54,7 +55,9 @@ def __getattr__(name: str):
     try:
         module, attribute = _LAZY[name]
     except KeyError:
-        raise AttributeError(f"module 'stratbench' has no attribute {name!r}") from None
+        if name.startswith("_") or importlib.util.find_spec(f"{__name__}.{name}") is None:
+            raise AttributeError(f"module 'stratbench' has no attribute {name!r}") from None
+        module, attribute = f"{__name__}.{name}", None  # a subpackage: sb.analysis, sb.testing
     value = importlib.import_module(module)
     if attribute is not None:
         value = getattr(value, attribute)
