@@ -192,10 +192,9 @@ class SlicedOT(Sampler):
        multiple integration", SIAM Journal on Numerical Analysis 13(6), 1976.
     """
 
-    #: the exact target's CDF has 2^d terms per slice: :func:`projected_quantiles` and
-    #: :func:`transport` take any d up to 8, but as a registered layout the conformance battery
-    #: (300 sets in 5D for marginal uniformity) ran 214 s in 5D; the layout stops at 4D
-    max_dim = 4
+    #: the exact target's CDF has 2^d terms per slice; above 4D the quantiles come from the
+    #: table alone (:data:`NEWTON_MAX_DIM`)
+    max_dim = 8
     sorts = True
     #: 64 batches over (sets, 32, n): the battery draws 2% of its sets (its minimums: 50 per
     #: box case, 300 for marginal uniformity)
