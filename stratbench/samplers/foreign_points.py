@@ -4,6 +4,8 @@ theory of the built-in layout whose construction it shares (its *twin*)."""
 
 from __future__ import annotations
 
+from abc import abstractmethod
+
 import numpy as np
 import torch
 
@@ -40,9 +42,9 @@ class ForeignPoints(Sampler):
     #: a fresh foreign generator per set costs 0.1-50 ms: the battery draws a fifth of its sets
     battery_scale = 0.2
 
+    @abstractmethod
     def _draw(self, n: int, dim: int, seed: np.random.SeedSequence) -> np.ndarray:
         """One set: ``(m, dim)`` floats in [0, 1], m <= n (fewer is refused)."""
-        raise NotImplementedError
 
     @property
     def exemptions(self):
