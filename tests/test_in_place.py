@@ -53,7 +53,10 @@ def test_a_layout_without_its_own_loop_is_rounded_or_copied_in(name):
     pass), or copied: the points are the reference's either way."""
     name, _, scramble = name.partition(":")
     layout = sb.samplers.get(name, **({"scramble": scramble} if scramble else {}))
-    for dim, n in ((2, 256), (3, 512)):
+    # the optimized sets (battery_scale < 1/10: seconds per set) at smaller n: the rounding
+    # into strata and the copy do not depend on how the points were found
+    sizes = ((2, 256), (3, 512)) if type(layout).battery_scale >= 0.1 else ((2, 64), (3, 64))
+    for dim, n in sizes:
         n = layout.round_n(n, dim)
         for dtype in (torch.float64, torch.float32):
             reference = _chunk(layout, n, dim, 0, 3, dtype)
