@@ -32,8 +32,6 @@ def test_a_relative_plugin_is_found_in_the_config_folder(tmp_path, monkeypatch):
     config = folder / "mine.yaml"
     config.write_text(yaml.safe_dump(SMALL))
     monkeypatch.chdir(tmp_path)  # not the config's folder
-    # the plugin registers into a copy of the layouts' registry: no other test sees mine_rows
-    monkeypatch.setattr(sb.samplers.registry, "_classes", dict(sb.samplers.registry._classes))
     experiment = sb.load_config(config)
     assert [layout.name for layout in experiment.layouts] == ["mine_rows"]
 
