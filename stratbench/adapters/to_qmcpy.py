@@ -16,7 +16,7 @@ from qmcpy.discrete_distribution.abstract_discrete_distribution import \
 
 from ..core.errors import StratbenchTypeError
 from ..core.params import count
-from ..samplers import Sampler, get
+from ..samplers import resolve
 
 #: exclusive bound of a seed drawn from a numpy SeedSequence
 SEED_BOUND = 2**63
@@ -48,16 +48,7 @@ class LayoutDistribution(AbstractLDDiscreteDistribution):
     """
 
     def __init__(self, dimension=1, layout="jittered", replications=None, seed=None, **params):
-        if isinstance(layout, Sampler):
-            if params:
-                raise StratbenchTypeError(f"parameters {sorted(params)} are for a layout "
-                                          f"name; {layout!r} is built already")
-            self.layout = layout
-        elif isinstance(layout, str):
-            self.layout = get(layout, **params)
-        else:
-            raise StratbenchTypeError(f"layout must be a registered name or a Sampler, got "
-                                      f"{type(layout).__name__}")
+        self.layout = resolve(layout, **params)
         self.mimics = "StdUniform"
         self.low_discrepancy = True
         self.randomize = "STRATBENCH"  # QMCPy's stopping criteria refuse "FALSE" only

@@ -15,7 +15,7 @@ from scipy.stats import qmc
 
 from ..core.errors import StratbenchTypeError
 from ..core.params import count
-from ..samplers import Sampler, get
+from ..samplers import resolve
 
 #: exclusive upper bound of a seed drawn from a numpy Generator (``qmc_quad``'s re-seeding)
 SEED_BOUND = 2**63
@@ -73,16 +73,7 @@ class LayoutEngine(qmc.QMCEngine):
     """
 
     def __init__(self, d, *, layout="jittered", seed=None, rng=None, **params):
-        if isinstance(layout, Sampler):
-            if params:
-                raise StratbenchTypeError(f"parameters {sorted(params)} are for a layout "
-                                          f"name; {layout!r} is built already")
-            self.layout = layout
-        elif isinstance(layout, str):
-            self.layout = get(layout, **params)
-        else:
-            raise StratbenchTypeError(f"layout must be a registered name or a Sampler, got "
-                                      f"{type(layout).__name__}")
+        self.layout = resolve(layout, **params)
         self.seed = _seed(rng if seed is None else seed)
         self.trial = 0
         super().__init__(d=count(d, "d"), rng=self.seed)

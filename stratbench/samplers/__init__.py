@@ -87,13 +87,15 @@ if importlib.util.find_spec("qmcpy") is not None:  # the qmcpy extra (imported w
     register("qmcpy")(QMCPyPoints)
 
 
-def resolve(sampler: str | Sampler) -> Sampler:
+def resolve(sampler: str | Sampler, **params) -> Sampler:
     """The layout a name or an instance stands for.
 
     Parameters
     ----------
     sampler : str or Sampler
-        A registered name (built with its default parameters) or a Sampler instance.
+        A registered name (built with ``params``, else its defaults) or a Sampler instance.
+    **params
+        The layout's parameters, for a name only.
 
     Returns
     -------
@@ -105,12 +107,15 @@ def resolve(sampler: str | Sampler) -> Sampler:
     UnknownNameError
         For a name that is not registered (with a did-you-mean).
     StratbenchTypeError
-        For anything else.
+        For parameters given with an instance, or anything else.
     """
     if isinstance(sampler, Sampler):
+        if params:
+            raise StratbenchTypeError(f"parameters {sorted(params)} are for a layout name; "
+                                      f"{sampler!r} is built already")
         return sampler
     if isinstance(sampler, str):
-        return get(sampler)
+        return get(sampler, **params)
     raise StratbenchTypeError(f"sampler must be a registered name or a Sampler, got {type(sampler).__name__}")
 
 

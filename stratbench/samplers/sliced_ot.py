@@ -236,7 +236,7 @@ class SlicedOT(Sampler):
         n : int
             Points per set.
         dim : int
-            Dimension of the cube, at most 8 (the layout itself stops at 4).
+            Dimension of the cube, at most 8.
         generators : list of torch.Generator
             One CPU stream per set.
 
