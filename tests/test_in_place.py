@@ -15,8 +15,12 @@ pytestmark = pytest.mark.skipif(compiled.numba is None, reason="the loops need n
 
 SERVED = [("sobol", {"scramble": "none"}), ("sobol", {"scramble": "shift"}), ("sobol", {}),
           ("lattice", {}), ("lattice", {"periodize": "tent"}), ("kronecker", {}),
-          ("independent", {})]
-SHAPES = [(1, 2**19, 1), (2, 2**12, 3), (3, 64, 3), (4, 1024, 4)]  # dim 1: two chunks
+          ("independent", {}), ("jittered", {}), ("jittered", {"per_stratum": 3}),
+          ("grid", {"strata": 3}), ("latin_hypercube", {}), ("padded", {}),
+          ("padded", {"block_size": 1}), ("padded", {"per_stratum": 2})]
+SHAPES = [(1, 2**19, 1), (2, 2**12, 3), (3, 64, 3), (4, 1024, 4), (3, 16, 2), (3, 2**17, 2)]
+# (dim, n, sets); dim 1 and the last: two chunks (the last starting at an odd index); n = 16:
+# nets of fewer than 2^6 points
 
 
 def _chunk(layout, n, dim, chunk, sets, dtype, out=None):
@@ -123,3 +127,39 @@ def test_round_into_takes_several_counts_per_axis():
     out = torch.empty_like(points, dtype=torch.float32)
     in_place.round_into(points, strata, out, "test")
     assert torch.equal(out, reference)
+
+
+def test_float32_sets_are_formed_from_float32_uniforms():
+    """Inside drawing(float32), a float64 block is the float32 draws of the same streams,
+    widened exactly; outside, the streams draw float64."""
+    from stratbench.samplers.cell_points import drawing, uniform_range
+    native = uniform_range(chunk_generators(3, range(2), 0), 50, 3, torch.float32)
+    with drawing(torch.float32):
+        widened = uniform_range(chunk_generators(3, range(2), 0), 50, 3, torch.float64)
+    assert widened.dtype == torch.float64 and torch.equal(widened, native.double())
+    plain = uniform_range(chunk_generators(3, range(2), 0), 50, 3, torch.float64)
+    assert not torch.equal(plain.float().double(), plain)  # float64 draws: not float32 values
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_a_buffer_takes_the_first_block_of_its_shape_only(dtype):
+    from stratbench.samplers.cell_points import drawing, uniform_range
+    buffer = torch.full((2, 50, 3), 7.0, dtype=dtype)
+    with drawing(dtype, buffer):
+        first = uniform_range(chunk_generators(3, range(2), 0), 50, 3, torch.float64)
+        second = uniform_range(chunk_generators(3, range(2), 0), 50, 3, torch.float64)
+    assert (buffer < 1).all()  # drawn into
+    assert second.data_ptr() != buffer.data_ptr() and second.data_ptr() != first.data_ptr()
+    assert (first.data_ptr() == buffer.data_ptr()) == (dtype == torch.float64)
+    assert torch.equal(first, second) and torch.equal(first, buffer.double())
+
+
+def test_the_compiled_jitter_rounds_as_torch_addcmul_does():
+    """The probe says whether torch.addcmul fuses its multiply-add; the jittered loop rounds
+    the same way, so the two paths agree on every coordinate (also on a CPU that does not
+    fuse). About 6% of random triples tell the two apart: all 4097 agreeing by chance has
+    probability below 1e-100."""
+    a, b, c = torch.rand(3, 4097, dtype=torch.float64,
+                         generator=torch.Generator().manual_seed(5))
+    separate = (c + a * b != torch.addcmul(c, a, b)).any()
+    assert bool(separate) == compiled.addcmul_is_fused()

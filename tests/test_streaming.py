@@ -12,6 +12,7 @@ import stratbench as sb
 from stratbench.core.stats import Z
 from stratbench.core.streams import chunk_generator, chunk_seed, key_generator, trial_seed
 from stratbench.samplers import base as sampler_base
+from stratbench.samplers.cell_points import drawing
 from sizes import scaled
 
 def _default_constructible() -> list[str]:
@@ -175,12 +176,14 @@ def test_float32_draws_its_own_uniforms_where_no_strata_are_declared():
 
 @pytest.mark.parametrize("name", ["jittered", "latin_hypercube", "sobol", "pmj02"])
 def test_float32_sets_are_the_float64_sets_rounded_into_their_strata(name):
-    """Within one float32 step of the float64 set, and in the same cell of every declared
+    """Within one float32 step of the float64 set formed from the same uniforms (the float32
+    draws of its streams, widened: drawing(float32)), and in the same cell of every declared
     partition (rounding to nearest alone broke them)."""
     layout = sb.samplers.get(name)
     n = _n(name, 2, 2**16)
     p32 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float32)
-    p64 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float64)
+    with drawing(torch.float32):
+        p64 = layout.sample_range(n, 2, 0, n, seed=1, dtype=torch.float64)
     step = torch.finfo(torch.float32).eps  # float32 steps are at most 2^-23 below 1
     assert float((p32.double() - p64).abs().max()) <= step
     for strat in layout.strata(n, 2):

@@ -82,6 +82,7 @@ from ..core.numerics import open_unit_interval
 from ..core.params import count
 from ..core.params import dtype as as_dtype
 from . import in_place, rates
+from .cell_points import drawing
 from .strata import FLOAT32_CELLS, Stratification, finest_count, round_into_strata
 
 
@@ -585,7 +586,7 @@ class Sampler(ABC):
         strata, drawn = self._drawing(n, dim, dtype)
         if self.index_wise:
             keys = self.draw_keys(n, dim, generators)
-            points = self._sample_range(n, dim, 0, n, keys, generators, drawn)
+            points = self._range_points(n, dim, 0, n, keys, generators, drawn, dtype)
         else:
             points = self._sample_streams(n, dim, generators)
         return self._finish(points, (len(generators), n, dim), dtype, strata)
@@ -788,18 +789,32 @@ class Sampler(ABC):
             return out
         strata, drawn = self._drawing(n, dim, dtype)
         if self.index_wise:
-            points = self._sample_range(n, dim, start, stop, keys, list(generators), drawn)
+            points = self._range_points(n, dim, start, stop, keys, list(generators), drawn, dtype)
         else:
             points = self._sample_streams(n, dim, list(generators))
         return self._finish(points, (len(generators), stop - start, dim), dtype, strata)
 
+    def _range_points(self, n, dim, start, stop, keys, generators, drawn, dtype,
+                      into: torch.Tensor | None = None) -> torch.Tensor:
+        """:meth:`_sample_range` in ``drawn``, its uniforms drawn in ``dtype`` (float32 ones
+        widened where a float32 set is formed in float64; a float64 set as an enclosing
+        :func:`~stratbench.samplers.cell_points.drawing` says) and, given ``into``, into it."""
+        with drawing(None if dtype == torch.float64 else dtype, into):
+            return self._sample_range(n, dim, start, stop, keys, generators, drawn)
+
     def _formed_into(self, n, dim, start, stop, keys, generators, out) -> None:
-        """A chunk formed as without ``out``, finished into ``out``: float32 points that
-        are rounded from float64 ones go straight into it (one compiled pass), the others
-        are copied."""
+        """A chunk formed as without ``out``, finished into ``out``: a layout that forms its
+        points in place of its uniforms (drawn into ``out``) is finished there, float32
+        points that are rounded from float64 ones go straight into it (one compiled pass),
+        the others are copied."""
         strata, drawn = self._drawing(n, dim, out.dtype)
         if self.index_wise:
-            points = self._sample_range(n, dim, start, stop, keys, generators, drawn)
+            points = self._range_points(n, dim, start, stop, keys, generators, drawn, out.dtype,
+                                        out)
+            if points.data_ptr() == out.data_ptr() and points.dtype == out.dtype and \
+                    points.shape == out.shape and points.is_contiguous():
+                self._finish_in_place(out)
+                return
         else:
             points = self._sample_streams(n, dim, generators)
         if strata and points.dtype == torch.float64 and in_place.served(out) and \

@@ -3,11 +3,83 @@
 
 Cell corners are computed from the point indices of each chunk, never tabulated for the whole
 set, so a grid of any size costs memory in proportion to one chunk only.
+
+How :func:`uniform_range` draws is set by the caller of a layout, not by the layout:
+:meth:`Sampler.sample_chunk <stratbench.samplers.base.Sampler.sample_chunk>` forms float32 sets
+that declare strata in float64 from float32 uniforms (:func:`drawing`), and a chunk asked for
+in a buffer draws its uniforms straight into that buffer, so a layout that forms its points in
+place of its uniforms writes no other memory the size of the chunk.
 """
 
 from __future__ import annotations
 
+import threading
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass
+
 import torch
+
+
+@dataclass
+class _Drawing:
+    """How :func:`uniform_range` draws inside :func:`drawing`."""
+
+    native: torch.dtype | None
+    into: torch.Tensor | None
+
+
+_DRAWING: ContextVar[_Drawing | None] = ContextVar("stratbench_uniform_drawing", default=None)
+#: float64 scratch for float32 uniforms widened in a buffer's place, one per thread, kept
+#: up to this many coordinates
+SCRATCH_COORDINATES = 2**23
+_SCRATCH = threading.local()
+
+
+@contextmanager
+def drawing(native: torch.dtype | None, into: torch.Tensor | None = None):
+    """Within the block, :func:`uniform_range` draws ``native`` uniforms, into ``into``.
+
+    A float64 block asked for while ``native`` is float32 is drawn in float32 and widened
+    (exactly) to float64: the set is formed in float64 and rounded once into float32, its
+    uniforms as a float32 set draws them (so ``with drawing(torch.float32):`` around a
+    float64 call gives the float64 set that a float32 set is rounded from). The first block
+    whose shape is ``into``'s is drawn into ``into`` (float32 ones are then widened into a
+    reused scratch tensor); a later block is drawn into memory of its own.
+
+    Parameters
+    ----------
+    native : torch.dtype or None
+        float64 or float32: the dtype the uniforms are drawn in; None keeps the enclosing
+        block's (none: the dtype each call asks for).
+    into : torch.Tensor, optional
+        A contiguous buffer of dtype ``native`` to draw the set's uniforms into.
+
+    Yields
+    ------
+    None
+    """
+    outer = _DRAWING.get()
+    if native is None and outer is not None:
+        native = outer.native
+    token = _DRAWING.set(_Drawing(native, into))
+    try:
+        yield
+    finally:
+        _DRAWING.reset(token)
+
+
+def _scratch(shape: tuple[int, ...]) -> torch.Tensor:
+    """A float64 tensor of ``shape`` (contents undefined), reused by this thread's calls."""
+    size = 1
+    for length in shape:
+        size *= length
+    if size > SCRATCH_COORDINATES:
+        return torch.empty(shape, dtype=torch.float64)
+    held = getattr(_SCRATCH, "tensor", None)
+    if held is None or held.numel() < size:
+        held = _SCRATCH.tensor = torch.empty(size, dtype=torch.float64)
+    return held[:size].view(shape)
 
 
 def uniform_streams(generators: list[torch.Generator], *shape: int) -> torch.Tensor:
@@ -53,14 +125,28 @@ def uniform_range(generators: list[torch.Generator], rows: int, cols: int,
     -------
     torch.Tensor
         ``(len(generators), rows, cols)`` in [0, 1) on the generators' device, set k from
-        ``generators[k]`` (``out`` itself when given).
+        ``generators[k]`` (``out`` itself when given); inside :func:`drawing`, drawn as it
+        says.
     """
     device = generators[0].device
+    shape = (len(generators), rows, cols)
+    draws, native, buffered = _DRAWING.get(), dtype, False
+    if out is None and draws is not None:
+        if dtype == torch.float64 and draws.native is not None:
+            native = draws.native
+        into = draws.into
+        if into is not None and into.dtype == native and tuple(into.shape) == shape \
+                and into.device == device:
+            out, draws.into, buffered = into, None, True
     if out is None:
-        out = torch.empty(len(generators), rows, cols, dtype=dtype, device=device)
+        out = torch.empty(shape, dtype=native, device=device)
     for row, generator in zip(out, generators):
-        torch.rand((rows, cols), generator=generator, dtype=dtype, device=device, out=row)
-    return out
+        torch.rand((rows, cols), generator=generator, dtype=native, device=device, out=row)
+    if native == dtype:
+        return out
+    if buffered and device.type == "cpu":
+        return _scratch(shape).copy_(out)
+    return out.to(dtype)
 
 
 def _floor_div(value: torch.Tensor, divisor: int) -> torch.Tensor:
@@ -102,6 +188,31 @@ def cell_lower(cell: torch.Tensor, counts: tuple[int, ...], dtype: torch.dtype) 
     return lower
 
 
+def points_cell_lower(counts: tuple[int, ...], per_cell: int, index: torch.Tensor,
+                      dtype: torch.dtype) -> torch.Tensor:
+    """Lower corners of the cells that numbered points of a jittered grid lie in.
+
+    Parameters
+    ----------
+    counts : tuple of int
+        Cells per axis.
+    per_cell : int
+        Points in each cell: point i lies in cell ``i // per_cell``.
+    index : torch.Tensor
+        Point indices, integers of any shape (below 2^52).
+    dtype : torch.dtype
+        The dtype of the corners.
+
+    Returns
+    -------
+    torch.Tensor
+        ``(*index.shape, len(counts))``: :func:`cell_lower` of each point's cell.
+    """
+    index = index.to(torch.float64)
+    cell = _floor_div(index, per_cell) if per_cell > 1 else index
+    return cell_lower(cell, counts, dtype)
+
+
 def jitter_range(counts: tuple[int, ...], per_cell: int, index: torch.Tensor,
                  offsets: torch.Tensor) -> torch.Tensor:
     """Points of a jittered grid, formed from their indices.
@@ -125,9 +236,7 @@ def jitter_range(counts: tuple[int, ...], per_cell: int, index: torch.Tensor,
     torch.Tensor
         ``offsets``, now holding the points, ``(sets, m, len(counts))``.
     """
-    index = index.to(torch.float64)
-    cell = _floor_div(index, per_cell) if per_cell > 1 else index
-    lower = cell_lower(cell, counts, offsets.dtype)
+    lower = points_cell_lower(counts, per_cell, index, offsets.dtype)
     scale = 1.0 / torch.tensor(counts, dtype=offsets.dtype, device=offsets.device)
     return torch.addcmul(lower, offsets, scale, out=offsets)
 

@@ -244,6 +244,9 @@ def _compile_pending() -> None:
         import numba
 
         for function, options in _PENDING:
+            if "intrinsic" in options:
+                _COMPILED[id(function)] = options["intrinsic"]()
+                continue
             _COMPILED[id(function)] = numba.njit(nogil=True, cache=True, error_model="numpy",
                                                  **options)(function)
         namespaces = {id(function.__globals__): function.__globals__ for function, _ in _PENDING}
@@ -281,6 +284,53 @@ def _inlined(function):
     if AVAILABLE:
         _PENDING.append((function, {"inline": "always"}))
     return function
+
+
+def _intrinsic(factory):
+    """A helper that the loops call as the numba intrinsic ``factory()`` builds (the Python
+    function itself stands in where numba is absent, never called by a loop)."""
+    def register(function):
+        if AVAILABLE:
+            _PENDING.append((function, {"intrinsic": factory}))
+        return function
+    return register
+
+
+def _fma_intrinsic():
+    """``llvm.fma.f64``: a * b + c rounded once."""
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def fma(typingctx, a, b, c):
+        def codegen(context, builder, signature, args):
+            return builder.fma(*args)
+        return types.float64(types.float64, types.float64, types.float64), codegen
+    return fma
+
+
+@_intrinsic(_fma_intrinsic)
+def _fused_multiply_add(a, b, c):  # pragma: no cover - compiled
+    """a * b + c with one rounding (what ``torch.addcmul`` computes on CPUs with FMA)."""
+    raise NotImplementedError("compiled loops only")
+
+
+@functools.cache
+def addcmul_is_fused() -> bool:
+    """Whether ``torch.addcmul`` on this CPU rounds ``c + a * b`` once (a fused multiply-add),
+    at every position of a tensor: the loops that reproduce it bit for bit need to know.
+
+    Returns
+    -------
+    bool
+        True where every element of a probe that tells the two apart comes out fused.
+    """
+    tiny = 2.0**-30
+    size = 1031  # vectorised body and scalar tail
+    a = torch.full((size,), 1.0 + tiny, dtype=torch.float64)
+    c = torch.full((size,), -1.0, dtype=torch.float64)
+    got = torch.addcmul(c, a, a)
+    return bool((got == 2 * tiny + tiny * tiny).all())
 
 
 # ----------------------------------------------------------------------------- preconditions

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..core.errors import StratbenchValueError
 from ..core.params import positive_int
-from . import rates
+from . import in_place, rates
 from .base import Sampler, Stratification
 from .cell_points import jitter_range, point_index, uniform_range
 
@@ -79,3 +79,12 @@ class Grid(Sampler):
         index = point_index(start, stop, offsets.device)
         per_cell = n // self._cells(dim)
         return jitter_range((self.strata_per_axis,) * dim, per_cell, index, offsets)
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The uniforms drawn into ``out`` and moved into their cells there
+        (:func:`~stratbench.samplers.in_place.jitter_into`); a subclass that forms its points
+        its own way is formed that way and copied in."""
+        if not self.index_wise or type(self)._sample_range is not Grid._sample_range:
+            return False
+        return in_place.jitter_into((self.strata_per_axis,) * dim, n // self._cells(dim), start,
+                                    generators, self.strata(n, dim), out, self.name)

@@ -27,12 +27,18 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import torch
 
-from .compiled import AVAILABLE, _inlined, _loop, _lowest_set_bit, _uint64, enabled
+from .cell_points import point_index, points_cell_lower, uniform_range
+from .compiled import (_MASK32, AVAILABLE, _fill_range, _fused_multiply_add, _inlined, _loop,
+                       _lowest_set_bit, _permute_array, _scratch, _uint64, addcmul_is_fused,
+                       enabled)
 from .strata import Stratification, axis_counts
 
 #: below this many coordinates a call stays on the calling thread (a slice's hand-off costs
 #: tens of microseconds)
 SPLIT_COORDINATES = 2**16
+
+#: coordinates of uniforms drawn before a loop moves them, so that it reads them from cache
+CACHED_COORDINATES = 2**14
 
 _POOL: list[ThreadPoolExecutor] = []
 _POOL_LOCK = threading.Lock()
@@ -157,76 +163,469 @@ def _finished32(v, c):  # pragma: no cover - compiled
     return r
 
 
-@_loop
-def _step_columns(start, count, m, out):  # pragma: no cover - compiled
-    """``out[i]``: the Gray-code column point start + i steps by (its lowest set bit); point
-    start steps by column m, the zero column the callers append."""
-    if count:
-        out[0] = m
-    for i in range(1, count):
-        out[i] = _lowest_set_bit(start + i)
+_TINY32_64, _HIGH32_64 = float(_TINY32), float(_HIGH32)
+
+
+@_inlined
+def _opened32(r):  # pragma: no cover - compiled
+    """A float32 coordinate in [0, 1] nudged into the open cube, branch-free (the selects in
+    float64, where they vectorise)."""
+    x = np.float64(r)
+    x = _TINY32_64 if x == 0.0 else x
+    return np.float32(_HIGH32_64 if x == 1.0 else x)
+
+
+@_inlined
+def _opened64(v):  # pragma: no cover - compiled
+    """:func:`_finished64`, branch-free."""
+    v = _TINY64 if v == 0.0 else v
+    return _HIGH64 if v == 1.0 else v
+
+
+@_inlined
+def _crossed(r, v, c):  # pragma: no cover - compiled
+    """:func:`_off_cell`, branch-free (c = 0: ``floor(0)`` is 0, never crossed)."""
+    k = np.floor(v * c)
+    x = np.float64(r) * c
+    return (x < k) | (x >= k + 1.0)
+
+
+@_inlined
+def _jittered(u, scale, lower, fused):  # pragma: no cover - compiled
+    """``u * scale + lower``, rounded once where ``fused`` (both computed: a select, not a
+    branch, keeps the loops vectorised)."""
+    once = _fused_multiply_add(np.float64(u), scale, lower)
+    twice = np.float64(u) * scale + lower
+    return once if fused else twice
+
+
+#: the low bits of a point's index that one tile of a Gray-code net spans (2^6 points)
+_GRAY_TILE_BITS = 6
+
+
+@_inlined
+def _column(columns, c, bit, d):  # pragma: no cover - compiled
+    """Generator column ``bit`` of dimension d (the zero column past the last)."""
+    return columns[c, min(bit, columns.shape[1] - 1), d]
+
+
+@_inlined
+def _emitted(mode, v, count, j, row):  # pragma: no cover - compiled
+    """Coordinate j of a set's row from its float64 value ``v``: mode 0 scans (returns
+    whether a float32 rounding crosses a cell edge of ``count``), 1 writes float64, 2
+    float32 branch-free, 3 float32 through :func:`_finished32` (returns whether it has no
+    float32 value in its cell)."""
+    if mode == 0:
+        return _crossed(np.float32(v), v, count)
+    if mode == 1:
+        row[j] = _opened64(v)
+        return False
+    if mode == 2:
+        row[j] = _opened32(np.float32(v))
+        return False
+    r = _finished32(v, count)
+    row[j] = r
+    return r != r
+
+
+@_inlined
+def _gray_set(columns, c, key, start, count, scale, offset, counts, mode, low, steps, tile,
+              row):  # pragma: no cover - compiled
+    """One set of a Gray-code net through :func:`_emitted` (returns the sum of what it
+    returns): word(g) = key ^ P(gray(g)), P the XOR of the columns over the bits set, formed
+    a tile of 2^6 points at a time as ``low[l] ^ pattern``; consecutive tiles' Gray codes
+    differ in one high bit and the parity bit, so the tile steps by ``steps[bit]`` (that
+    column and the parity column, laid out for the tile). Offsets into ``row`` are unsigned:
+    numba then indexes without the negative-index wrap, and the full tiles vectorise."""
+    dim = key.shape[0]
+    points = 1 << _GRAY_TILE_BITS
+    width = points * dim
+    first, last = start >> _GRAY_TILE_BITS, (start + count - 1) >> _GRAY_TILE_BITS
+    high = first ^ (first >> 1)
+    for d in range(dim):  # the pattern of the first tile: its high bits and its parity
+        w = key[d]
+        for bit in range(64 - _GRAY_TILE_BITS):
+            if (high >> bit) & 1:
+                w ^= _column(columns, c, bit + _GRAY_TILE_BITS, d)
+        if first & 1:
+            w ^= _column(columns, c, _GRAY_TILE_BITS - 1, d)
+        for l in range(points):
+            tile[l * dim + d] = low[l * dim + d] ^ w
+    total = 0
+    for h in range(first, last + 1):
+        if h > first:
+            step = steps[_lowest_set_bit(h)]
+            for k in range(width):
+                tile[k] ^= step[k]
+        lo = max(start, h << _GRAY_TILE_BITS) - (h << _GRAY_TILE_BITS)
+        hi = min(start + count, (h + 1) << _GRAY_TILE_BITS) - (h << _GRAY_TILE_BITS)
+        o = np.uint64(((h << _GRAY_TILE_BITS) + lo - start) * dim)
+        if lo == 0 and hi == points and mode == 1:
+            for k in range(width):
+                row[o + np.uint64(k)] = _opened64(float(np.int64(tile[k])) * scale + offset)
+        elif lo == 0 and hi == points and mode == 2:
+            for k in range(width):
+                row[o + np.uint64(k)] = _opened32(
+                    np.float32(float(np.int64(tile[k])) * scale + offset))
+        elif lo == 0 and hi == points and mode == 0:
+            for k in range(width):
+                v = float(np.int64(tile[k])) * scale + offset
+                total += _crossed(np.float32(v), v, counts[o + np.uint64(k)])
+        else:
+            for k in range((hi - lo) * dim):
+                v = float(np.int64(tile[lo * dim + k])) * scale + offset
+                j = o + np.uint64(k)
+                total += _emitted(mode, v, counts[j], j, row)
+    return total
 
 
 @_loop
-def _gray_into(columns, first, steps, scale, offset, counts, single, out):  # pragma: no cover
-    """Sets of a Gray-code net: word * scale + offset, finished into ``out``; one dimension
-    at a time, its word in a register, the columns' steps shared by every set."""
-    sets, count, dim = out.shape
+def _gray_into(columns, first, start, count, scale, offset, counts, single, out):
+    # pragma: no cover - compiled
+    """Sets of a Gray-code net, ``word * scale + offset``, finished into ``out``
+    (``(sets, count * dim)``, ``counts`` flat): :func:`_gray_set` writes each set, a float32
+    set first scanned for a rounding that crosses a cell edge (rare; then written through
+    :func:`_finished32`)."""
+    sets = out.shape[0]
+    dim = first.shape[1]
     shared = columns.shape[0] == 1
+    points = 1 << _GRAY_TILE_BITS
+    low = np.empty(points * dim, np.uint64)
+    tile = np.empty(points * dim, np.uint64)
+    last = (start + count - 1) >> _GRAY_TILE_BITS
+    bits = 1
+    while (last >> bits) > 0:
+        bits += 1
+    steps = np.empty((bits, points * dim), np.uint64)
+    key = np.empty(dim, np.uint64)
+    g0 = start ^ (start >> 1)
     bad = 0
     for s in range(sets):
         c = 0 if shared else s
-        for d in range(dim):
-            w = first[s, d]
-            column = columns[c, :, d]
-            counted = counts[d]
-            if single:
-                for i in range(count):
-                    w ^= column[steps[i]]
-                    r = _finished32(float(np.int64(w)) * scale + offset, counted)
-                    bad += r != r
-                    out[s, i, d] = r
-            else:
-                for i in range(count):
-                    w ^= column[steps[i]]
-                    out[s, i, d] = _finished64(float(np.int64(w)) * scale + offset)
+        if s == 0 or not shared:
+            for d in range(dim):  # the words of a tile's low bits, and each tile step
+                w = np.uint64(0)
+                low[d] = w
+                for l in range(1, points):
+                    w ^= _column(columns, c, _lowest_set_bit(l), d)
+                    low[l * dim + d] = w
+                for bit in range(bits):
+                    step = _column(columns, c, bit + _GRAY_TILE_BITS, d) ^ \
+                        _column(columns, c, _GRAY_TILE_BITS - 1, d)
+                    for l in range(points):
+                        steps[bit, l * dim + d] = step
+        for d in range(dim):  # key = first ^ P(gray(start))
+            k = first[s, d]
+            for bit in range(64):
+                if (g0 >> bit) & 1:
+                    k ^= _column(columns, c, bit, d)
+            key[d] = k
+        row = out[s]
+        if not single:
+            _gray_set(columns, c, key, start, count, scale, offset, counts, 1, low, steps,
+                      tile, row)
+        elif _gray_set(columns, c, key, start, count, scale, offset, counts, 0, low, steps,
+                       tile, row):
+            bad += _gray_set(columns, c, key, start, count, scale, offset, counts, 3, low,
+                             steps, tile, row)
+        else:
+            _gray_set(columns, c, key, start, count, scale, offset, counts, 2, low, steps,
+                      tile, row)
     return bad
+
+
+#: points per tile of the loops that add a per-set pattern: each set's pattern is laid out
+#: once for a tile, then every full tile of the set runs one flat loop of fixed length (it
+#: vectorises; the partial last tile runs the same element helper on its own)
+_TILE_POINTS = 64
+
+
+@_inlined
+def _wrapped(v, tent):  # pragma: no cover - compiled
+    """frac of a sum in [0, 2), then the tent map where ``tent``."""
+    v = v - 1.0 if v >= 1.0 else v
+    folded = 1.0 - abs(v * 2.0 - 1.0)
+    return folded if tent else v
 
 
 @_loop
 def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover - compiled
-    """frac(base + shift) of each set (then the tent), finished into ``out``; one dimension
-    at a time."""
-    sets, count, dim = out.shape
+    """frac(base + shift) of each set (then the tent), finished into ``out``
+    (``(sets, count * dim)``; ``base`` and ``counts`` flat, one entry per coordinate). A
+    float32 set is first scanned for a rounding that crosses a cell edge (rare): without one
+    it is written branch-free, with one through :func:`_finished32`."""
+    sets, size = out.shape
+    dim = shifts.shape[1]
+    width = min(_TILE_POINTS * dim, size)
+    full = size - size % width
+    tile = np.empty(width, np.float64)
     bad = 0
     for s in range(sets):
-        for d in range(dim):
-            shift = shifts[s, d]
-            counted = counts[d]
-            for i in range(count):
-                v = base[i, d] + shift
-                if v >= 1.0:
-                    v -= 1.0
-                if tent:
-                    v = 1.0 - abs(v * 2.0 - 1.0)
-                if single:
-                    r = _finished32(v, counted)
-                    bad += r != r
-                    out[s, i, d] = r
-                else:
-                    out[s, i, d] = _finished64(v)
+        for i in range(width // dim):
+            for d in range(dim):
+                tile[i * dim + d] = shifts[s, d]
+        row = out[s]
+        crossed = 0
+        if single:
+            for t in range(full // width):
+                o = t * width
+                for k in range(width):
+                    v = _wrapped(base[o + k] + tile[k], tent)
+                    crossed += _crossed(np.float32(v), v, counts[o + k])
+            for k in range(full, size):
+                v = _wrapped(base[k] + tile[k - full], tent)
+                crossed += _crossed(np.float32(v), v, counts[k])
+        if crossed:
+            for k in range(size):
+                r = _finished32(_wrapped(base[k] + tile[k % width], tent), counts[k])
+                bad += r != r
+                row[k] = r
+        elif single:
+            for t in range(full // width):
+                o = t * width
+                for k in range(width):
+                    row[o + k] = _opened32(np.float32(_wrapped(base[o + k] + tile[k], tent)))
+            for k in range(full, size):
+                row[k] = _opened32(np.float32(_wrapped(base[k] + tile[k - full], tent)))
+        else:
+            for t in range(full // width):
+                o = t * width
+                for k in range(width):
+                    row[o + k] = _opened64(_wrapped(base[o + k] + tile[k], tent))
+            for k in range(full, size):
+                row[k] = _opened64(_wrapped(base[k] + tile[k - full], tent))
     return bad
 
 
 @_loop
-def _rounded_into(points, counts, out):  # pragma: no cover - compiled
-    """float64 points (flat, ``dim`` innermost) as float32 in their cells, into ``out``."""
-    dim = counts.shape[0]
+def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover - compiled
+    """Uniforms in ``out`` (``(sets, count * dim)``) moved into their points' cells,
+    ``u * scale + lower`` (rounded once where ``fused``, as torch.addcmul does; the tables
+    flat, one entry per coordinate of a set), finished in place. A float32 set is first
+    scanned for a rounding that crosses a cell edge (rare): without one it is written in one
+    branch-free pass (both vectorise), with one through :func:`_finished32`."""
+    sets, size = out.shape
     bad = 0
-    for j in range(points.shape[0]):
-        r = _finished32(points[j], counts[j % dim])
-        bad += r != r
-        out[j] = r
+    for s in range(sets):
+        row = out[s]
+        if not single:
+            for k in range(size):
+                row[k] = _opened64(_jittered(row[k], scale[k], lower[k], fused))
+            continue
+        crossed = 0
+        for k in range(size):
+            v = _jittered(row[k], scale[k], lower[k], fused)
+            crossed += _crossed(np.float32(v), v, counts[k])
+        if crossed:
+            for k in range(size):
+                r = _finished32(_jittered(row[k], scale[k], lower[k], fused), counts[k])
+                bad += r != r
+                row[k] = r
+        else:
+            for k in range(size):
+                row[k] = _opened32(np.float32(_jittered(row[k], scale[k], lower[k], fused)))
+    return bad
+
+
+@_loop
+def _latin_into(out, start, n, keys, single):  # pragma: no cover - compiled
+    """Latin sets in place of their uniforms in ``out`` (``(sets, count, dim)``): coordinate
+    d of point i is ``(u + rotated_permute(i, n, keys[:, d])) / n`` in float64 (what
+    :func:`compiled.latin_range <stratbench.samplers.compiled.latin_range>` computes on the
+    uniforms widened to float64), finished in place: a float32 coordinate kept in its row of
+    n (the rows are its only declared cells)."""
+    sets, count, dim = out.shape
+    length = np.uint64(n)
+    work = _scratch(count, dim + 1)
+    todo, pattern = work[dim], np.empty(1, np.uint32)
+    rows = np.empty((count, dim), np.float64)
+    cells = np.float64(n)
+    bad = 0
+    for s in range(sets):
+        for d in range(dim):
+            _fill_range(work[d], start)
+            pattern[0] = keys[s, d, 0] & _MASK32
+            _permute_array(work[d], pattern, length, (keys[s, d, 1] & _MASK32) % length, todo)
+            for i in range(count):
+                rows[i, d] = work[d, i]
+        target = out[s]
+        for i in range(count):
+            for d in range(dim):
+                v = (np.float64(target[i, d]) + rows[i, d]) / cells
+                if single:
+                    r = _finished32(v, cells)
+                    bad += r != r
+                    target[i, d] = r
+                else:
+                    target[i, d] = _finished64(v)
+    return bad
+
+
+@_loop
+def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, single):
+    # pragma: no cover - compiled
+    """Padded sets in place of their uniforms in ``out`` (``(sets, count, dim)``): block b
+    (axes ``blocks[b, 0]`` and, where ``blocks[b, 1] >= 0``, ``blocks[b, 1]``; ``cells[b]``
+    cells per axis) puts point i in cell ``pi_b(i) // per_cell`` of its jittered grid, pi_0
+    the identity and pi_b the rotated permutation of key words 2b - 2 and 2b - 1; the
+    coordinate is ``u * (1 / m) + corner`` (rounded once where ``fused``, as torch.addcmul
+    does), finished in place (``counts``: each axis's cells, for the float32 rounding)."""
+    sets, count, dim = out.shape
+    length = np.uint64(n)
+    work = _scratch(count, 2)
+    where, todo, pattern = work[0], work[1], np.empty(1, np.uint32)
+    bad = 0
+    for s in range(sets):
+        target = out[s]
+        for b in range(blocks.shape[0]):
+            _fill_range(where, start)
+            if b:
+                pattern[0] = keys[s, 2 * b - 2] & _MASK32
+                _permute_array(where, pattern, length, (keys[s, 2 * b - 1] & _MASK32) % length,
+                               todo)
+            m = cells[b]
+            scale = 1.0 / m
+            first, second = blocks[b, 0], blocks[b, 1]
+            for i in range(count):
+                cell = np.int64(where[i]) // per_cell
+                if second >= 0:
+                    digits = ((cell // m, first), (cell % m, second))
+                else:
+                    digits = ((cell, first), (cell, first))
+                for t in range(2 if second >= 0 else 1):
+                    digit, axis = digits[t]
+                    v = _jittered(target[i, axis], scale, np.float64(digit) * scale, fused)
+                    if single:
+                        r = _finished32(v, counts[axis])
+                        bad += r != r
+                        target[i, axis] = r
+                    else:
+                        target[i, axis] = _finished64(v)
+    return bad
+
+
+def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, ...]],
+                cells: list[int], per_cell: int, strata: list[Stratification], generators: list,
+                out: torch.Tensor, name: str) -> bool:
+    """Points ``[start, start + count)`` of padded sets formed in ``out``: each set's jitter
+    drawn into it (float32 natively), then :func:`_padded_into` in place, as
+    :class:`~stratbench.samplers.padded.Padded` and the base class's finishing compute them
+    from the same jitter.
+
+    Parameters
+    ----------
+    start : int
+        The first point's index.
+    n : int
+        Points per set (at most 2^32).
+    keys : torch.Tensor
+        int64 ``(sets, 2 * (blocks - 1))``: a pattern and a rotation word per block after
+        the first.
+    blocks : list of tuple of int
+        Each block's axes (one or two).
+    cells : list of int
+        Each block's cells per axis.
+    per_cell : int
+        Points in each block cell.
+    strata : list of Stratification
+        The layout's declared partitions (the float32 rounding keeps each point in them).
+    generators : list of torch.Generator
+        One per set: its jitter.
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous, float64 or float32.
+    name : str
+        The layout, for messages.
+
+    Returns
+    -------
+    bool
+        Whether ``out`` holds the points (False where the loops cannot serve it).
+
+    Raises
+    ------
+    ValueError
+        If a float32 coordinate's cell holds no float32 value.
+    """
+    sets, count, dim = out.shape
+    counts = cell_counts(strata, dim, out.dtype)
+    if not served(out) or counts is None:
+        return False
+    uniform_range(generators, count, dim, out.dtype, out)
+    table = np.array([(dims[0], dims[1] if len(dims) > 1 else -1) for dims in blocks],
+                     dtype=np.int64)
+    words, target = _uint64(keys.contiguous()), out.numpy()
+    single, fused = out.dtype == torch.float32, addcmul_is_fused()
+    sizes = np.array(cells, dtype=np.int64)
+
+    def run(lo, hi):
+        _raise_if_unrounded(_padded_into(target[lo:hi], start, n, words[lo:hi], table, sizes,
+                                         per_cell, fused, counts, single), name)
+
+    over_sets(run, sets, out.numel())
+    return True
+
+
+def latin_into(start: int, n: int, keys: torch.Tensor, generators: list, out: torch.Tensor,
+               name: str) -> None:
+    """Points ``[start, start + count)`` of index-wise Latin sets formed in ``out``: each
+    set's jitter drawn into it (float32 natively), then :func:`_latin_into` in place, as
+    :class:`~stratbench.samplers.latin_hypercube.LatinHypercube` and the base class's
+    finishing compute them from the same jitter.
+
+    Parameters
+    ----------
+    start : int
+        The first point's index.
+    n : int
+        Points per set (at most 2^32; 2^24 in float32, where a row must hold a float32).
+    keys : torch.Tensor
+        int64 ``(sets, dim, 2)``: a pattern and a rotation word per axis.
+    generators : list of torch.Generator
+        One per set: its jitter.
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous, float64 or float32 (:func:`served`).
+    name : str
+        The layout, for messages.
+
+    Raises
+    ------
+    ValueError
+        If a float32 coordinate's row holds no float32 value.
+    """
+    sets, count, dim = out.shape
+    uniform_range(generators, count, dim, out.dtype, out)
+    words, target = _uint64(keys.contiguous()), out.numpy()
+    single = out.dtype == torch.float32
+
+    def run(lo, hi):
+        _raise_if_unrounded(_latin_into(target[lo:hi], start, n, words[lo:hi], single),
+                            name)
+
+    over_sets(run, sets, out.numel())
+
+
+@_loop
+def _rounded_into(points, counts, out):  # pragma: no cover - compiled
+    """float64 points (``(rows, width)``, ``dim`` innermost) as float32 in their cells, into
+    ``out``; ``counts`` one row's cell counts, flat. A row is first scanned for a rounding
+    that crosses a cell edge (rare): without one it is written branch-free (both vectorise),
+    with one through :func:`_finished32`."""
+    rows, width = points.shape
+    bad = 0
+    for s in range(rows):
+        row, target = points[s], out[s]
+        crossed = 0
+        for k in range(width):
+            v = row[k]
+            crossed += _crossed(np.float32(v), v, counts[k])
+        if crossed:
+            for k in range(width):
+                r = _finished32(row[k], counts[k])
+                bad += r != r
+                target[k] = r
+        else:
+            for k in range(width):
+                target[k] = _opened32(np.float32(row[k]))
     return bad
 
 
@@ -286,12 +685,15 @@ def round_into(points: torch.Tensor, strata: list[Stratification], out: torch.Te
     counts = np.zeros((dim, width), dtype=np.float64)
     for axis, values in per_axis.items():
         counts[axis, :len(values)] = values
-    source = points.contiguous().view(-1).numpy()
-    target = out.view(-1).numpy()
     if width == 1:
-        _raise_if_unrounded(_rounded_into(source, counts[:, 0].copy(), target), name)
+        rows = math.prod(points.shape[:-2]) if points.dim() > 2 else 1
+        shape = (rows, points.numel() // max(rows, 1))
+        source = points.contiguous().view(shape).numpy()
+        row_counts = np.tile(counts[:, 0], shape[1] // max(dim, 1))
+        _raise_if_unrounded(_rounded_into(source, row_counts, out.view(shape).numpy()), name)
     else:
-        _raise_if_unrounded(_rounded_into_many(source, counts, target), name)
+        source = points.contiguous().view(-1).numpy()
+        _raise_if_unrounded(_rounded_into_many(source, counts, out.view(-1).numpy()), name)
 
 
 @_loop
@@ -375,16 +777,71 @@ def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: in
     by_column = _uint64(torch.cat([columns, zero], dim=2).transpose(1, 2).contiguous())
     first_words = _uint64(first.contiguous())
     shared = columns.shape[0] == 1
-    target, single = out.numpy(), out.dtype == torch.float32
-    steps = np.zeros(out.shape[1], dtype=np.int64)
-    _step_columns(start, out.shape[1], columns.shape[2], steps)
+    sets, count, dim = out.shape
+    target, single = out.view(sets, count * dim).numpy(), out.dtype == torch.float32
+    counts = np.tile(counts, count)
 
     def run(lo, hi):
         _raise_if_unrounded(_gray_into(by_column if shared else by_column[lo:hi],
-                                       first_words[lo:hi], steps, 2.0**-digits, offset, counts,
-                                       single, target[lo:hi]), name)
+                                       first_words[lo:hi], start, count, 2.0**-digits, offset,
+                                       counts, single, target[lo:hi]), name)
 
     over_sets(run, out.shape[0], out.numel())
+
+
+def jitter_into(counts: tuple[int, ...], per_cell: int, start: int, generators: list,
+                strata: list[Stratification], out: torch.Tensor, name: str) -> bool:
+    """Points ``[start, start + count)`` of jittered grids, formed in ``out``: each set's
+    uniforms drawn into it (float32 ones natively), then moved into their cells in one pass,
+    as :func:`~stratbench.samplers.cell_points.jitter_range` and the base class's finishing
+    compute them from the same uniforms (widened to float64 for a float32 set).
+
+    Parameters
+    ----------
+    counts : tuple of int
+        Cells per axis.
+    per_cell : int
+        Points in each cell: point i lies in cell ``i // per_cell``.
+    start : int
+        The first point's index.
+    generators : list of torch.Generator
+        One per set: its uniforms.
+    strata : list of Stratification
+        The layout's declared partitions (the float32 rounding keeps each point in them).
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous, float64 or float32.
+    name : str
+        The layout, for messages.
+
+    Returns
+    -------
+    bool
+        Whether ``out`` holds the points: False where the loops cannot serve it (the caller
+        forms the points with torch).
+
+    Raises
+    ------
+    ValueError
+        If a float32 coordinate's cell holds no float32 value.
+    """
+    rounding = cell_counts(strata, len(counts), out.dtype)
+    if not served(out) or rounding is None:
+        return False
+    sets, count, dim = out.shape
+    index = point_index(start, start + count, "cpu")
+    lower = points_cell_lower(counts, per_cell, index, torch.float64).numpy().reshape(-1)
+    scale = np.tile(1.0 / np.array(counts, dtype=np.float64), count)
+    rounding = np.tile(rounding, count)
+    target = out.view(sets, count * dim).numpy()
+    single, fused = out.dtype == torch.float32, addcmul_is_fused()
+
+    group = max(1, CACHED_COORDINATES // max(1, count * dim))
+    for lo in range(0, sets, group):
+        hi = min(sets, lo + group)
+        uniform_range(generators[lo:hi], count, dim, out.dtype, out[lo:hi])
+        _raise_if_unrounded(_cells_into(lower, scale, rounding, single, fused, target[lo:hi]),
+                            name)
+    return True
 
 
 def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: np.ndarray,
@@ -413,9 +870,11 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
     ValueError
         If a float32 coordinate's cell holds no float32 value.
     """
-    points = base.contiguous().numpy()
+    sets, count, dim = out.shape
+    points = base.contiguous().numpy().reshape(-1)
     offsets = shifts.contiguous().numpy()
-    target, single = out.numpy(), out.dtype == torch.float32
+    target, single = out.view(sets, count * dim).numpy(), out.dtype == torch.float32
+    counts = np.tile(counts, count)
 
     def run(lo, hi):
         _raise_if_unrounded(_shifted_into(points, offsets[lo:hi], bool(tent), counts,
@@ -425,5 +884,4 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
 
 
 __all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into", "round_into",
-           "picked_xor",
-           "shifted_into"]
+           "picked_xor", "jitter_into", "latin_into", "padded_into", "shifted_into"]

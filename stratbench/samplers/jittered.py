@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 from ..core.errors import StratbenchTypeError
 from ..core.params import positive_int
-from . import rates
+from . import in_place, rates
 from .base import Sampler, Stratification, integer_root
 from .cell_points import jitter_range, point_index, uniform_range
 
@@ -122,3 +122,12 @@ class Jittered(Sampler):
         offsets = uniform_range(generators, stop - start, dim, dtype)
         index = point_index(start, stop, offsets.device)
         return jitter_range(self.cells(n, dim), self.per_stratum, index, offsets)
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The uniforms drawn into ``out`` and moved into their cells there
+        (:func:`~stratbench.samplers.in_place.jitter_into`); a subclass that forms its points
+        its own way is formed that way and copied in."""
+        if not self.index_wise or type(self)._sample_range is not Jittered._sample_range:
+            return False
+        return in_place.jitter_into(self.cells(n, dim), self.per_stratum, start, generators,
+                                    self.strata(n, dim), out, self.name)

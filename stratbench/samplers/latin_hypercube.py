@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..core.params import flag
-from . import compiled, rates
+from . import compiled, in_place, rates
 from .base import Sampler, Stratification
 from .cell_points import point_index, uniform_range
 from .permutations import HashedPermutationCounts, rotated_permute
@@ -77,3 +77,13 @@ class LatinHypercube(HashedPermutationCounts, Sampler):
         if self.centered:
             return rows.to(dtype).add_(0.5).div_(n)
         return jitter.add_(rows.to(dtype)).div_(n)
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """Jittered sets: the jitter drawn into ``out`` and moved into its rows there
+        (:func:`~stratbench.samplers.in_place.latin_into`); centred sets, and a subclass that
+        forms its points its own way, are formed that way and copied in."""
+        if self.centered or not in_place.served(out) or not compiled.enabled(keys) or \
+                type(self)._sample_range is not LatinHypercube._sample_range:
+            return False
+        in_place.latin_into(start, n, keys.view(len(keys), dim, 2), generators, out, self.name)
+        return True

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import torch
+
 from ..core.errors import StratbenchValueError
 from ..core.params import positive_int
-from . import rates
+from . import in_place, rates
 from .base import Sampler, Stratification, integer_root
 from .cell_points import jitter_range, point_index, uniform_range
 from .pairs import dimension_blocks
@@ -116,3 +118,15 @@ class Padded(Sampler):
             offsets[:, :, lo:hi] = jitter_range(self._cells(n, len(dims)), self.per_stratum, where,
                                                 offsets[:, :, lo:hi].contiguous())
         return offsets
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The jitter drawn into ``out`` and moved into each block's cells there
+        (:func:`~stratbench.samplers.in_place.padded_into`); a subclass that forms its points
+        its own way is formed that way and copied in."""
+        if type(self)._sample_range is not Padded._sample_range or \
+                keys.dtype != torch.int64 or keys.device.type != "cpu":
+            return False
+        blocks = dimension_blocks(dim, self.block_size)
+        cells = [self._cells(n, len(dims))[0] for dims in blocks]
+        return in_place.padded_into(start, n, keys, blocks, cells, self.per_stratum,
+                                    self.strata(n, dim), generators, out, self.name)
