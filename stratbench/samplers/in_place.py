@@ -210,29 +210,12 @@ def _column(columns, c, bit, d):  # pragma: no cover - compiled
 
 
 @_inlined
-def _emitted(mode, v, count, j, row):  # pragma: no cover - compiled
-    """Coordinate j of a set's row from its float64 value ``v``: mode 0 scans (returns
-    whether a float32 rounding crosses a cell edge of ``count``), 1 writes float64, 2
-    float32 branch-free, 3 float32 through :func:`_finished32` (returns whether it has no
-    float32 value in its cell)."""
-    if mode == 0:
-        return _crossed(np.float32(v), v, count)
-    if mode == 1:
-        row[j] = _opened64(v)
-        return False
-    if mode == 2:
-        row[j] = _opened32(np.float32(v))
-        return False
-    r = _finished32(v, count)
-    row[j] = r
-    return r != r
-
-
-@_inlined
 def _gray_set(columns, c, key, start, count, scale, offset, counts, mode, low, steps, tile,
               row):  # pragma: no cover - compiled
-    """One set of a Gray-code net through :func:`_emitted` (returns the sum of what it
-    returns): word(g) = key ^ P(gray(g)), P the XOR of the columns over the bits set, formed
+    """One set of a Gray-code net, ``word * scale + offset`` finished into ``row``: mode 1
+    float64, mode 2 float32, a tile branch-free and, where a rounding crossed a cell edge,
+    again through :func:`_finished32` (returns how many coordinates have no float32 value in
+    their cell). word(g) = key ^ P(gray(g)), P the XOR of the columns over the bits set, formed
     a tile of 2^6 points at a time as ``low[l] ^ pattern``; consecutive tiles' Gray codes
     differ in one high bit and the parity bit, so the tile steps by ``steps[bit]`` (that
     column and the parity column, laid out for the tile). Offsets into ``row`` are unsigned:
@@ -263,19 +246,29 @@ def _gray_set(columns, c, key, start, count, scale, offset, counts, mode, low, s
         if lo == 0 and hi == points and mode == 1:
             for k in range(width):
                 row[o + np.uint64(k)] = _opened64(float(np.int64(tile[k])) * scale + offset)
-        elif lo == 0 and hi == points and mode == 2:
-            for k in range(width):
-                row[o + np.uint64(k)] = _opened32(
-                    np.float32(float(np.int64(tile[k])) * scale + offset))
-        elif lo == 0 and hi == points and mode == 0:
+        elif lo == 0 and hi == points:
+            crossed = 0
             for k in range(width):
                 v = float(np.int64(tile[k])) * scale + offset
-                total += _crossed(np.float32(v), v, counts[o + np.uint64(k)])
+                r = np.float32(v)
+                crossed += _crossed(r, v, counts[o + np.uint64(k)])
+                row[o + np.uint64(k)] = _opened32(r)
+            if crossed:  # the tile again, through _finished32
+                for k in range(width):
+                    r = _finished32(float(np.int64(tile[k])) * scale + offset,
+                                    counts[o + np.uint64(k)])
+                    total += r != r
+                    row[o + np.uint64(k)] = r
         else:
             for k in range((hi - lo) * dim):
                 v = float(np.int64(tile[lo * dim + k])) * scale + offset
                 j = o + np.uint64(k)
-                total += _emitted(mode, v, counts[j], j, row)
+                if mode == 1:
+                    row[j] = _opened64(v)
+                else:
+                    r = _finished32(v, counts[j])
+                    total += r != r
+                    row[j] = r
     return total
 
 
@@ -283,9 +276,7 @@ def _gray_set(columns, c, key, start, count, scale, offset, counts, mode, low, s
 def _gray_into(columns, first, start, count, scale, offset, counts, single, out):
     # pragma: no cover - compiled
     """Sets of a Gray-code net, ``word * scale + offset``, finished into ``out``
-    (``(sets, count * dim)``, ``counts`` flat): :func:`_gray_set` writes each set, a float32
-    set first scanned for a rounding that crosses a cell edge (rare; then written through
-    :func:`_finished32`)."""
+    (``(sets, count * dim)``, ``counts`` flat): :func:`_gray_set` writes each set."""
     sets = out.shape[0]
     dim = first.shape[1]
     shared = columns.shape[0] == 1
@@ -321,16 +312,8 @@ def _gray_into(columns, first, start, count, scale, offset, counts, single, out)
                     k ^= _column(columns, c, bit, d)
             key[d] = k
         row = out[s]
-        if not single:
-            _gray_set(columns, c, key, start, count, scale, offset, counts, 1, low, steps,
-                      tile, row)
-        elif _gray_set(columns, c, key, start, count, scale, offset, counts, 0, low, steps,
-                       tile, row):
-            bad += _gray_set(columns, c, key, start, count, scale, offset, counts, 3, low,
-                             steps, tile, row)
-        else:
-            _gray_set(columns, c, key, start, count, scale, offset, counts, 2, low, steps,
-                      tile, row)
+        bad += _gray_set(columns, c, key, start, count, scale, offset, counts,
+                         2 if single else 1, low, steps, tile, row)
     return bad
 
 
@@ -352,8 +335,8 @@ def _wrapped(v, tent):  # pragma: no cover - compiled
 def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover - compiled
     """frac(base + shift) of each set (then the tent), finished into ``out``
     (``(sets, count * dim)``; ``base`` and ``counts`` flat, one entry per coordinate). A
-    float32 set is first scanned for a rounding that crosses a cell edge (rare): without one
-    it is written branch-free, with one through :func:`_finished32`."""
+    float32 tile is written branch-free and, where a rounding crossed a cell edge (about
+    2^-13 of the coordinates at 2^12 cells per axis), again through :func:`_finished32`."""
     sets, size = out.shape
     dim = shifts.shape[1]
     width = min(_TILE_POINTS * dim, size)
@@ -365,28 +348,24 @@ def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover 
             for d in range(dim):
                 tile[i * dim + d] = shifts[s, d]
         row = out[s]
-        crossed = 0
         if single:
             for t in range(full // width):
                 o = t * width
+                crossed = 0
                 for k in range(width):
                     v = _wrapped(base[o + k] + tile[k], tent)
-                    crossed += _crossed(np.float32(v), v, counts[o + k])
+                    r = np.float32(v)
+                    crossed += _crossed(r, v, counts[o + k])
+                    row[o + k] = _opened32(r)
+                if crossed:  # the tile again, through _finished32
+                    for k in range(width):
+                        r = _finished32(_wrapped(base[o + k] + tile[k], tent), counts[o + k])
+                        bad += r != r
+                        row[o + k] = r
             for k in range(full, size):
-                v = _wrapped(base[k] + tile[k - full], tent)
-                crossed += _crossed(np.float32(v), v, counts[k])
-        if crossed:
-            for k in range(size):
-                r = _finished32(_wrapped(base[k] + tile[k % width], tent), counts[k])
+                r = _finished32(_wrapped(base[k] + tile[k - full], tent), counts[k])
                 bad += r != r
                 row[k] = r
-        elif single:
-            for t in range(full // width):
-                o = t * width
-                for k in range(width):
-                    row[o + k] = _opened32(np.float32(_wrapped(base[o + k] + tile[k], tent)))
-            for k in range(full, size):
-                row[k] = _opened32(np.float32(_wrapped(base[k] + tile[k - full], tent)))
         else:
             for t in range(full // width):
                 o = t * width
@@ -397,14 +376,20 @@ def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover 
     return bad
 
 
+#: coordinates per tile of the loops that round float32 a tile at a time
+_ROUNDING_TILE = 256
+
+
 @_loop
 def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover - compiled
     """Uniforms in ``out`` (``(sets, count * dim)``) moved into their points' cells,
     ``u * scale + lower`` (rounded once where ``fused``, as torch.addcmul does; the tables
-    flat, one entry per coordinate of a set), finished in place. A float32 set is first
-    scanned for a rounding that crosses a cell edge (rare): without one it is written in one
-    branch-free pass (both vectorise), with one through :func:`_finished32`."""
+    flat, one entry per coordinate of a set), finished in place. float32 goes a tile at a
+    time: the tile scanned for a rounding that crosses a cell edge, then written branch-free
+    (both vectorise) or, with one, through :func:`_finished32`."""
     sets, size = out.shape
+    width = _ROUNDING_TILE
+    full = size - size % width
     bad = 0
     for s in range(sets):
         row = out[s]
@@ -412,18 +397,26 @@ def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover -
             for k in range(size):
                 row[k] = _opened64(_jittered(row[k], scale[k], lower[k], fused))
             continue
-        crossed = 0
-        for k in range(size):
-            v = _jittered(row[k], scale[k], lower[k], fused)
-            crossed += _crossed(np.float32(v), v, counts[k])
-        if crossed:
-            for k in range(size):
-                r = _finished32(_jittered(row[k], scale[k], lower[k], fused), counts[k])
-                bad += r != r
-                row[k] = r
-        else:
-            for k in range(size):
-                row[k] = _opened32(np.float32(_jittered(row[k], scale[k], lower[k], fused)))
+        for t in range(full // width):
+            o = t * width
+            crossed = 0
+            for k in range(width):
+                v = _jittered(row[o + k], scale[o + k], lower[o + k], fused)
+                crossed += _crossed(np.float32(v), v, counts[o + k])
+            if crossed:
+                for k in range(width):
+                    j = o + k
+                    r = _finished32(_jittered(row[j], scale[j], lower[j], fused), counts[j])
+                    bad += r != r
+                    row[j] = r
+            else:
+                for k in range(width):
+                    j = o + k
+                    row[j] = _opened32(np.float32(_jittered(row[j], scale[j], lower[j], fused)))
+        for k in range(full, size):
+            r = _finished32(_jittered(row[k], scale[k], lower[k], fused), counts[k])
+            bad += r != r
+            row[k] = r
     return bad
 
 
@@ -607,25 +600,32 @@ def latin_into(start: int, n: int, keys: torch.Tensor, generators: list, out: to
 @_loop
 def _rounded_into(points, counts, out):  # pragma: no cover - compiled
     """float64 points (``(rows, width)``, ``dim`` innermost) as float32 in their cells, into
-    ``out``; ``counts`` one row's cell counts, flat. A row is first scanned for a rounding
-    that crosses a cell edge (rare): without one it is written branch-free (both vectorise),
-    with one through :func:`_finished32`."""
-    rows, width = points.shape
+    ``out``; ``counts`` one row's cell counts, flat. A tile is written branch-free (it
+    vectorises) and, where a rounding crossed a cell edge, again through
+    :func:`_finished32`."""
+    rows, size = points.shape
+    width = _ROUNDING_TILE
+    full = size - size % width
     bad = 0
     for s in range(rows):
         row, target = points[s], out[s]
-        crossed = 0
-        for k in range(width):
-            v = row[k]
-            crossed += _crossed(np.float32(v), v, counts[k])
-        if crossed:
+        for t in range(full // width):
+            o = t * width
+            crossed = 0
             for k in range(width):
-                r = _finished32(row[k], counts[k])
-                bad += r != r
-                target[k] = r
-        else:
-            for k in range(width):
-                target[k] = _opened32(np.float32(row[k]))
+                v = row[o + k]
+                r = np.float32(v)
+                crossed += _crossed(r, v, counts[o + k])
+                target[o + k] = _opened32(r)
+            if crossed:
+                for k in range(width):
+                    r = _finished32(row[o + k], counts[o + k])
+                    bad += r != r
+                    target[o + k] = r
+        for k in range(full, size):
+            r = _finished32(row[k], counts[k])
+            bad += r != r
+            target[k] = r
     return bad
 
 
