@@ -17,7 +17,8 @@ SERVED = [("sobol", {"scramble": "none"}), ("sobol", {"scramble": "shift"}), ("s
           ("lattice", {}), ("lattice", {"periodize": "tent"}), ("kronecker", {}),
           ("independent", {}), ("jittered", {}), ("jittered", {"per_stratum": 3}),
           ("grid", {"strata": 3}), ("latin_hypercube", {}), ("padded", {}),
-          ("padded", {"block_size": 1}), ("padded", {"per_stratum": 2})]
+          ("padded", {"block_size": 1}), ("padded", {"per_stratum": 2}),
+          ("multi_jittered", {}), ("correlated_multi_jittered", {})]
 SHAPES = [(1, 2**19, 1), (2, 2**12, 3), (3, 64, 3), (4, 1024, 4), (3, 16, 2), (3, 2**17, 2)]
 # (dim, n, sets); dim 1 and the last: two chunks (the last starting at an odd index); n = 16:
 # nets of fewer than 2^6 points

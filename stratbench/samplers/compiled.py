@@ -43,6 +43,7 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.util
+import math
 import numbers
 import os
 import threading
@@ -605,6 +606,60 @@ def _argsort(keys, out):  # pragma: no cover - compiled
             out[r] = np.argsort(row, kind="mergesort")
 
 
+# ------------------------------------------------------------------ finishing coordinates
+#: the open cube's bounds in float64 and float32 (open_unit_interval's)
+_TINY64, _HIGH64 = torch.finfo(torch.float64).tiny, 1.0 - torch.finfo(torch.float64).eps / 2
+_TINY32 = np.float32(torch.finfo(torch.float32).tiny)
+_HIGH32 = np.float32(1.0 - torch.finfo(torch.float32).eps / 2)
+_ZERO32, _ONE32 = np.float32(0.0), np.float32(1.0)
+
+
+@_inlined
+def _finished64(v):  # pragma: no cover - compiled
+    """A float64 coordinate in [0, 1] nudged into the open cube."""
+    if v == 0.0:
+        return _TINY64
+    if v == 1.0:
+        return _HIGH64
+    return v
+
+
+@_inlined
+def _off_cell(r, v, c):  # pragma: no cover - compiled
+    """Whether the float32 ``r`` left float64 ``v``'s cell of ``c`` cells (c = 0: none)."""
+    if c == 0.0:
+        return False
+    k = math.floor(v * c)
+    x = np.float64(r) * c
+    return (x < k) | (x >= k + 1.0)
+
+
+@_inlined
+def _finished32(v, c):  # pragma: no cover - compiled
+    """A float64 coordinate in [0, 1] as float32 in its cell of ``c`` cells (0: none), in
+    the open cube; NaN where no float32 value lies in its cell (the caller raises)."""
+    r = np.float32(v)
+    if _off_cell(r, v, c):  # rare: rounding crossed a cell edge
+        r = np.nextafter(r, _ZERO32 if np.float64(r) > v else _ONE32)
+        if _off_cell(r, v, c):
+            r = np.float32(np.nan)
+    if r == _ZERO32 or r == _ONE32:  # rare
+        r = _TINY32 if r == _ZERO32 else _HIGH32
+    return r
+
+
+@_inlined
+def _stored(v, c, finish):  # pragma: no cover - compiled
+    """A loop's value as it is stored: ``finish`` 0 as computed, 1 finished in float64
+    (:func:`_finished64`), 2 rounded into its cell of ``c`` as float32 (:func:`_finished32`;
+    NaN where the cell holds no float32)."""
+    if finish == 2:
+        return np.float64(_finished32(v, c))
+    if finish == 1:
+        return _finished64(v)
+    return v
+
+
 # ----------------------------------------------------- Latin and (correlated) multi-jittered
 def latin_range(jitter: torch.Tensor, start: int, n: int, keys: torch.Tensor) -> torch.Tensor:
     """Points ``[start, start + count)`` of index-wise Latin sets in one loop, in place of
@@ -644,20 +699,25 @@ def latin_range(jitter: torch.Tensor, start: int, n: int, keys: torch.Tensor) ->
                                    f"(sets, dim, 2), got {tuple(keys.shape)}")
     check_permuted_range("latin_range", n)
     _within("latin_range", start, count, n)
-    _latin(jitter.view(sets, count * dim).numpy(), start, n, _uint64(keys))
+    points = jitter.view(sets, count * dim).numpy()
+    _latin(points, start, n, _uint64(keys), points, 0, np.zeros(dim))
     return jitter
 
 
 @_loop
-def _latin(jitter, start, n, keys):  # pragma: no cover - compiled
+def _latin(jitter, start, n, keys, like, finish, counts):  # pragma: no cover - compiled
+    """The Latin loop, computing in ``like``'s dtype and storing as ``finish`` says
+    (:func:`_stored`, ``counts`` each axis's cells); returns how many coordinates have no
+    float32 value in their row."""
     sets, size = jitter.shape
     dim = keys.shape[1]
     count = size // dim
     length = np.uint64(n)
     work = _scratch(count, dim + 1)
     todo, pattern = work[dim], np.empty(1, np.uint32)
-    rows, scale = _in_points_dtype(jitter, dim, count), _in_points_dtype(jitter, 1, 1)
+    rows, scale = _in_points_dtype(like, dim, count), _in_points_dtype(like, 1, 1)
     scale[0, 0] = n
+    bad = 0
     for s in range(sets):
         for d in range(dim):
             _fill_range(work[d], start)
@@ -667,15 +727,19 @@ def _latin(jitter, start, n, keys):  # pragma: no cover - compiled
         for i in range(count):  # coordinate d of point i at i * dim + d
             for d in range(dim):
                 k = i * dim + d
-                jitter[s, k] = (jitter[s, k] + rows[d, i]) / scale[0, 0]
+                r = _stored((jitter[s, k] + rows[d, i]) / scale[0, 0], counts[d], finish)
+                bad += r != r
+                jitter[s, k] = r
+    return bad
 
 
 @_inlined
-def _in_points_dtype(points, rows, count):  # pragma: no cover - compiled
-    """A work array in the points' dtype: integers stored into it are converted as torch's
-    ``.to(dtype)`` converts them, and arithmetic on its entries stays in that dtype (the
-    float32 path computes in float32 as torch does)."""
-    return np.empty((rows, count), points.dtype)
+def _in_points_dtype(like, rows, count):  # pragma: no cover - compiled
+    """A work array in the dtype the points are computed in (``like``'s): integers stored
+    into it are converted as torch's ``.to(dtype)`` converts them, and arithmetic on its
+    entries stays in that dtype (the float32 path computes in float32 as torch does; the
+    loops that form float32 sets in a buffer compute in float64)."""
+    return np.empty((rows, count), like.dtype)
 
 
 #: key words the multi-jittered loop reads per pair of axes (a lone last axis reads 2) ...
@@ -722,12 +786,44 @@ def grid_range(loop: str, jitter: torch.Tensor, start: int, n: int, columns: int
         holds fewer than n or more than 2^32 cells, or the points lie outside ``range(n)``.
     """
     function = f"grid_range({loop!r})"
-    if loop not in _GRID_KEY_WORDS:
-        raise StratbenchValueError(f"grid_range: loop must be one of {sorted(_GRID_KEY_WORDS)}, "
-                                   f"got {loop!r}")
     _tensor(function, "jitter", jitter, _FLOATS, 3)
+    check_grid(function, loop, jitter.shape, start, n, columns, rows, keys)
+    points = jitter.numpy()
+    (_mj_range if loop == "mj" else _cmj_range)(points, start, n, columns, rows, _uint64(keys),
+                                                points, 0, np.zeros(jitter.shape[2]))
+    return jitter
+
+
+def check_grid(function: str, loop: str, shape: tuple[int, int, int], start: int, n: int,
+               columns: int, rows: int, keys: torch.Tensor) -> None:
+    """Refuse what the multi-jittered loops cannot run: an unknown loop, keys that are not
+    int64 ``(sets, words)`` with the words the loop reads, a grid outside [n, 2^32] cells,
+    or points outside ``range(n)``.
+
+    Parameters
+    ----------
+    function : str
+        The caller, for messages.
+    loop : str
+        ``"mj"`` or ``"cmj"``.
+    shape : tuple of int
+        ``(sets, count, dim)`` of the points.
+    start, n, columns, rows : int
+        The first point's index, the points per set and the grid of each pair of axes.
+    keys : torch.Tensor
+        The sets' key words.
+
+    Raises
+    ------
+    StratbenchTypeError, StratbenchValueError
+        As described.
+    """
+    if loop not in _GRID_KEY_WORDS:
+        caller = function.partition("(")[0]  # the loop's name is what is wrong
+        raise StratbenchValueError(f"{caller}: loop must be one of {sorted(_GRID_KEY_WORDS)}, "
+                                   f"got {loop!r}")
     _tensor(function, "keys", keys, _INT64, 2)
-    sets, count, dim = jitter.shape
+    sets, count, dim = shape
     _agrees(function, "keys", keys.shape[0], "sets", sets)
     words = _GRID_KEY_WORDS[loop](dim)
     if keys.shape[1] < words:
@@ -740,13 +836,13 @@ def grid_range(loop: str, jitter: torch.Tensor, start: int, n: int, columns: int
         raise StratbenchValueError(f"{function}: the grid's columns * rows = {columns * rows} "
                                    f"cells must lie in [n, 2^32] = [{n}, 2^32]")
     _within(function, start, count, n)
-    (_mj_range if loop == "mj" else _cmj_range)(jitter.numpy(), start, n, columns, rows,
-                                                _uint64(keys))
-    return jitter
 
 
 @_loop
-def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
+def _mj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no cover
+    """The multi-jittered loop, computing in ``like``'s dtype and storing as ``finish``
+    says (:func:`_stored`); returns how many coordinates have no float32 value in their
+    cell."""
     sets, count, dim = jitter.shape
     cells = m * q
     length = np.uint64(n if cells == n else cells)  # what the choice of cells permutes
@@ -755,10 +851,11 @@ def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
     cell, row, column, x_sub, y_sub, patterns, todo = (
         work[0], work[1], work[2], work[3], work[4], work[5], work[6])
     pattern = np.empty(1, np.uint32)
-    typed = _in_points_dtype(jitter, 4, count)  # column, row and the two sub-strata
-    sizes = _in_points_dtype(jitter, 1, 3)
+    typed = _in_points_dtype(like, 4, count)  # column, row and the two sub-strata
+    sizes = _in_points_dtype(like, 1, 3)
     sizes[0, 0], sizes[0, 1], sizes[0, 2] = m, q, n
     mf, qf, nf = sizes[0, 0], sizes[0, 1], sizes[0, 2]
+    bad = 0
     for s in range(sets):
         word = 0
         for lo in range(0, dim, 2):
@@ -768,7 +865,9 @@ def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
                 _permute_array(cell, pattern, un, (keys[s, word + 1] & _MASK32) % un, todo)
                 typed[0] = cell
                 for i in range(count):
-                    jitter[s, i, lo] = (jitter[s, i, lo] + typed[0, i]) / nf
+                    r = _stored((jitter[s, i, lo] + typed[0, i]) / nf, counts[lo], finish)
+                    bad += r != r
+                    jitter[s, i, lo] = r
                 break
             if lo or cells != n:
                 pattern[0] = keys[s, word + 4] & _MASK32
@@ -788,13 +887,21 @@ def _mj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
             _permute_array(y_sub, patterns, um, (keys[s, word + 3] & _MASK32) % um, todo)
             typed[0], typed[1], typed[2], typed[3] = column, row, x_sub, y_sub
             for i in range(count):
-                jitter[s, i, lo] = (typed[0, i] + (typed[2, i] + jitter[s, i, lo]) / qf) / mf
-                jitter[s, i, lo + 1] = (typed[1, i] + (typed[3, i] + jitter[s, i, lo + 1]) / mf) / qf
+                x = _stored((typed[0, i] + (typed[2, i] + jitter[s, i, lo]) / qf) / mf,
+                            counts[lo], finish)
+                y = _stored((typed[1, i] + (typed[3, i] + jitter[s, i, lo + 1]) / mf) / qf,
+                            counts[lo + 1], finish)
+                bad += (x != x) + (y != y)
+                jitter[s, i, lo], jitter[s, i, lo + 1] = x, y
             word += _MJ_PAIR_WORDS
+    return bad
 
 
 @_loop
-def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
+def _cmj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no cover
+    """The correlated multi-jittered loop, computing in ``like``'s dtype and storing as
+    ``finish`` says (:func:`_stored`); returns how many coordinates have no float32 value
+    in their cell."""
     sets, count, dim = jitter.shape
     cells = m * q
     length = np.uint64(n if cells == n else cells)  # what the pairs' cell order permutes
@@ -804,10 +911,11 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
     tables = _scratch(max(m, q), 3)
     sx, sy, table_todo = tables[0, :m], tables[1, :q], tables[2]
     pattern = np.empty(1, np.uint32)
-    typed = _in_points_dtype(jitter, 3, max(count, m, q))  # cells, then the tables
-    factors = _in_points_dtype(jitter, 1, 4)
+    typed = _in_points_dtype(like, 3, max(count, m, q))  # cells, then the tables
+    factors = _in_points_dtype(like, 1, 4)
     factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3] = 1.0 / (m * q), 1.0 / m, 1.0 / q, n
     scale, across, down, nf = factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3]
+    bad = 0
     for s in range(sets):
         for lo in range(0, dim, 2):
             word = _CMJ_BLOCK_WORDS * (lo // 2)  # the pattern, the cell shuffle and its rotation
@@ -819,7 +927,9 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
                 _permute_array(cell, pattern, un, shuffle % un, todo)
                 typed[0, :count] = cell
                 for i in range(count):
-                    jitter[s, i, lo] = (jitter[s, i, lo] + typed[0, i]) / nf
+                    r = _stored((jitter[s, i, lo] + typed[0, i]) / nf, counts[lo], finish)
+                    bad += r != r
+                    jitter[s, i, lo] = r
                 break
             if lo or cells != n:
                 pattern[0] = shuffle
@@ -836,8 +946,13 @@ def _cmj_range(jitter, start, n, m, q, keys):  # pragma: no cover - compiled
                 row = np.uint64(np.float64(cell[i]) / m)
                 column = np.uint64(cell[i]) - row * um
                 typed[0, 0], typed[0, 1] = column, row  # the indices in the points' dtype
-                jitter[s, i, lo] = (jitter[s, i, lo] + typed[2, row]) * scale + typed[0, 0] * across
-                jitter[s, i, lo + 1] = (jitter[s, i, lo + 1] + typed[1, column]) * scale + typed[0, 1] * down
+                x = _stored((jitter[s, i, lo] + typed[2, row]) * scale + typed[0, 0] * across,
+                            counts[lo], finish)
+                y = _stored((jitter[s, i, lo + 1] + typed[1, column]) * scale
+                            + typed[0, 1] * down, counts[lo + 1], finish)
+                bad += (x != x) + (y != y)
+                jitter[s, i, lo], jitter[s, i, lo + 1] = x, y
+    return bad
 
 
 @_inlined

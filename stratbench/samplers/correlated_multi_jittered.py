@@ -8,7 +8,7 @@ import torch
 
 from ..core.hash_constants import KENSLER_CMJ_MULTIPLIERS, MASK32
 from ..core.params import real
-from . import compiled, rates
+from . import compiled, in_place, rates
 from .base import Sampler
 from .cell_points import point_index, uniform_range
 from .multi_jittered import kensler_grid, pair_strata
@@ -202,3 +202,12 @@ class CorrelatedMultiJittered(HashedPermutationCounts, Sampler):
                                         rotation=turn)
             cmj_points(n, where, pattern.view(-1), jitter[:, :, lo:lo + 2], self.aspect)  # in place
         return jitter
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The jitter drawn into ``out`` and moved into its cells there
+        (:func:`~stratbench.samplers.in_place.grid_into`); a subclass that forms its points
+        its own way is formed that way and copied in."""
+        if not compiled.enabled(keys) or type(self)._sample_range is not CorrelatedMultiJittered._sample_range:
+            return False
+        return in_place.grid_into("cmj", start, n, *kensler_grid(n, self.aspect), keys, generators,
+                                  self.strata(n, dim), out, self.name)

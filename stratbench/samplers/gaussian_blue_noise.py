@@ -11,7 +11,6 @@ standard deviations take a float64 Gaussian below its last digit) is at least 1.
 
 from __future__ import annotations
 
-import math
 
 import torch
 

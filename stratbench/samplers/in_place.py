@@ -27,10 +27,12 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import torch
 
+from . import compiled
 from .cell_points import point_index, points_cell_lower, uniform_range
-from .compiled import (_MASK32, AVAILABLE, _fill_range, _fused_multiply_add, _inlined, _loop,
-                       _lowest_set_bit, _permute_array, _scratch, _uint64, addcmul_is_fused,
-                       enabled)
+from .compiled import (_HIGH32, _HIGH64, _MASK32, _ONE32, _TINY32, _TINY64, _ZERO32, AVAILABLE,
+                       _fill_range, _finished32, _finished64, _fused_multiply_add, _inlined,
+                       _loop, _lowest_set_bit, _off_cell, _permute_array, _scratch, _uint64,
+                       addcmul_is_fused, enabled)
 from .strata import Stratification, axis_counts
 
 #: below this many coordinates a call stays on the calling thread (a slice's hand-off costs
@@ -122,48 +124,9 @@ def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> n
     return table
 
 
-#: the open cube's bounds in float64 and float32 (open_unit_interval's)
-_TINY64, _HIGH64 = torch.finfo(torch.float64).tiny, 1.0 - torch.finfo(torch.float64).eps / 2
-_TINY32 = np.float32(torch.finfo(torch.float32).tiny)
-_HIGH32 = np.float32(1.0 - torch.finfo(torch.float32).eps / 2)
-_ZERO32, _ONE32 = np.float32(0.0), np.float32(1.0)
-
-
-@_inlined
-def _finished64(v):  # pragma: no cover - compiled
-    """A float64 coordinate in [0, 1] nudged into the open cube."""
-    if v == 0.0:
-        return _TINY64
-    if v == 1.0:
-        return _HIGH64
-    return v
-
-
-@_inlined
-def _off_cell(r, v, c):  # pragma: no cover - compiled
-    """Whether the float32 ``r`` left float64 ``v``'s cell of ``c`` cells (c = 0: none)."""
-    if c == 0.0:
-        return False
-    k = math.floor(v * c)
-    x = np.float64(r) * c
-    return (x < k) | (x >= k + 1.0)
-
-
-@_inlined
-def _finished32(v, c):  # pragma: no cover - compiled
-    """A float64 coordinate in [0, 1] as float32 in its cell of ``c`` cells (0: none), in
-    the open cube; NaN where no float32 value lies in its cell (the caller raises)."""
-    r = np.float32(v)
-    if _off_cell(r, v, c):  # rare: rounding crossed a cell edge
-        r = np.nextafter(r, _ZERO32 if np.float64(r) > v else _ONE32)
-        if _off_cell(r, v, c):
-            r = np.float32(np.nan)
-    if r == _ZERO32 or r == _ONE32:  # rare
-        r = _TINY32 if r == _ZERO32 else _HIGH32
-    return r
-
-
 _TINY32_64, _HIGH32_64 = float(_TINY32), float(_HIGH32)
+#: the dtype witness of the loops that compute in float64 whatever they store
+_FLOAT64 = np.empty(0, np.float64)
 
 
 @_inlined
@@ -421,40 +384,6 @@ def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover -
 
 
 @_loop
-def _latin_into(out, start, n, keys, single):  # pragma: no cover - compiled
-    """Latin sets in place of their uniforms in ``out`` (``(sets, count, dim)``): coordinate
-    d of point i is ``(u + rotated_permute(i, n, keys[:, d])) / n`` in float64 (what
-    :func:`compiled.latin_range <stratbench.samplers.compiled.latin_range>` computes on the
-    uniforms widened to float64), finished in place: a float32 coordinate kept in its row of
-    n (the rows are its only declared cells)."""
-    sets, count, dim = out.shape
-    length = np.uint64(n)
-    work = _scratch(count, dim + 1)
-    todo, pattern = work[dim], np.empty(1, np.uint32)
-    rows = np.empty((count, dim), np.float64)
-    cells = np.float64(n)
-    bad = 0
-    for s in range(sets):
-        for d in range(dim):
-            _fill_range(work[d], start)
-            pattern[0] = keys[s, d, 0] & _MASK32
-            _permute_array(work[d], pattern, length, (keys[s, d, 1] & _MASK32) % length, todo)
-            for i in range(count):
-                rows[i, d] = work[d, i]
-        target = out[s]
-        for i in range(count):
-            for d in range(dim):
-                v = (np.float64(target[i, d]) + rows[i, d]) / cells
-                if single:
-                    r = _finished32(v, cells)
-                    bad += r != r
-                    target[i, d] = r
-                else:
-                    target[i, d] = _finished64(v)
-    return bad
-
-
-@_loop
 def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, single):
     # pragma: no cover - compiled
     """Padded sets in place of their uniforms in ``out`` (``(sets, count, dim)``): block b
@@ -558,12 +487,13 @@ def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, 
     return True
 
 
-def latin_into(start: int, n: int, keys: torch.Tensor, generators: list, out: torch.Tensor,
-               name: str) -> None:
+def latin_into(start: int, n: int, keys: torch.Tensor, generators: list,
+               strata: list[Stratification], out: torch.Tensor, name: str) -> bool:
     """Points ``[start, start + count)`` of index-wise Latin sets formed in ``out``: each
-    set's jitter drawn into it (float32 natively), then :func:`_latin_into` in place, as
-    :class:`~stratbench.samplers.latin_hypercube.LatinHypercube` and the base class's
-    finishing compute them from the same jitter.
+    set's jitter drawn into it (float32 natively), then the Latin loop of
+    :func:`compiled.latin_range <stratbench.samplers.compiled.latin_range>` in place, in
+    float64, each coordinate finished as it is stored (what the base class's finishing does
+    with the float64 points formed from the same jitter).
 
     Parameters
     ----------
@@ -575,10 +505,17 @@ def latin_into(start: int, n: int, keys: torch.Tensor, generators: list, out: to
         int64 ``(sets, dim, 2)``: a pattern and a rotation word per axis.
     generators : list of torch.Generator
         One per set: its jitter.
+    strata : list of Stratification
+        The layout's declared partitions (the float32 rounding keeps each point in them).
     out : torch.Tensor
-        ``(sets, count, dim)``, contiguous, float64 or float32 (:func:`served`).
+        ``(sets, count, dim)``, contiguous, float64 or float32.
     name : str
         The layout, for messages.
+
+    Returns
+    -------
+    bool
+        Whether ``out`` holds the points (False where the loops cannot serve it).
 
     Raises
     ------
@@ -586,15 +523,77 @@ def latin_into(start: int, n: int, keys: torch.Tensor, generators: list, out: to
         If a float32 coordinate's row holds no float32 value.
     """
     sets, count, dim = out.shape
+    counts = cell_counts(strata, dim, out.dtype)
+    if not served(out) or counts is None:
+        return False
+    compiled.check_permuted_range("latin_into", n)
     uniform_range(generators, count, dim, out.dtype, out)
-    words, target = _uint64(keys.contiguous()), out.numpy()
-    single = out.dtype == torch.float32
+    words, target = _uint64(keys.contiguous()), out.view(sets, count * dim).numpy()
+    finish = 2 if out.dtype == torch.float32 else 1
 
     def run(lo, hi):
-        _raise_if_unrounded(_latin_into(target[lo:hi], start, n, words[lo:hi], single),
-                            name)
+        _raise_if_unrounded(compiled._latin(target[lo:hi], start, n, words[lo:hi], _FLOAT64,
+                                            finish, counts), name)
 
     over_sets(run, sets, out.numel())
+    return True
+
+
+def grid_into(loop: str, start: int, n: int, columns: int, rows: int, keys: torch.Tensor,
+              generators: list, strata: list[Stratification], out: torch.Tensor,
+              name: str) -> bool:
+    """Points ``[start, start + count)`` of multi-jittered or correlated multi-jittered sets
+    formed in ``out``: each set's jitter drawn into it (float32 natively), then the loop of
+    :func:`compiled.grid_range <stratbench.samplers.compiled.grid_range>` in place, in
+    float64, each coordinate finished as it is stored.
+
+    Parameters
+    ----------
+    loop : str
+        ``"mj"`` or ``"cmj"``.
+    start : int
+        The first point's index.
+    n : int
+        Points per set.
+    columns, rows : int
+        The grid of each pair of axes (``n <= columns * rows <= 2^32``).
+    keys : torch.Tensor
+        int64 ``(sets, words)``: the key words the loop reads.
+    generators : list of torch.Generator
+        One per set: its jitter.
+    strata : list of Stratification
+        The layout's declared partitions.
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous, float64 or float32.
+    name : str
+        The layout, for messages.
+
+    Returns
+    -------
+    bool
+        Whether ``out`` holds the points (False where the loops cannot serve it).
+
+    Raises
+    ------
+    ValueError
+        If a float32 coordinate's cell holds no float32 value.
+    """
+    sets, count, dim = out.shape
+    counts = cell_counts(strata, dim, out.dtype)
+    if not served(out) or counts is None:
+        return False
+    compiled.check_grid("grid_into", loop, out.shape, start, n, columns, rows, keys)
+    uniform_range(generators, count, dim, out.dtype, out)
+    words, target = _uint64(keys.contiguous()), out.numpy()
+    finish = 2 if out.dtype == torch.float32 else 1
+    function = compiled._mj_range if loop == "mj" else compiled._cmj_range
+
+    def run(lo, hi):
+        _raise_if_unrounded(function(target[lo:hi], start, n, columns, rows, words[lo:hi],
+                                     _FLOAT64, finish, counts), name)
+
+    over_sets(run, sets, out.numel())
+    return True
 
 
 @_loop
@@ -884,4 +883,4 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
 
 
 __all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into", "round_into",
-           "picked_xor", "jitter_into", "latin_into", "padded_into", "shifted_into"]
+           "picked_xor", "jitter_into", "latin_into", "grid_into", "padded_into", "shifted_into"]

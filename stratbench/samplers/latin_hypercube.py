@@ -85,5 +85,5 @@ class LatinHypercube(HashedPermutationCounts, Sampler):
         if self.centered or not in_place.served(out) or not compiled.enabled(keys) or \
                 type(self)._sample_range is not LatinHypercube._sample_range:
             return False
-        in_place.latin_into(start, n, keys.view(len(keys), dim, 2), generators, out, self.name)
-        return True
+        return in_place.latin_into(start, n, keys.view(len(keys), dim, 2), generators,
+                                   self.strata(n, dim), out, self.name)

@@ -6,7 +6,7 @@ import math
 
 import torch
 
-from . import compiled, rates
+from . import compiled, in_place, rates
 from .base import Sampler, Stratification
 from .cell_points import point_index, uniform_range
 from .pairs import dimension_blocks
@@ -190,3 +190,12 @@ class MultiJittered(HashedPermutationCounts, Sampler):
             x.add_(x_sub).div_(q).add_(column).div_(m)
             y.add_(y_sub).div_(m).add_(row).div_(q)
         return jitter
+
+    def _form_into(self, n, dim, start, stop, keys, generators, out):
+        """The jitter drawn into ``out`` and moved into its cells there
+        (:func:`~stratbench.samplers.in_place.grid_into`); a subclass that forms its points
+        its own way is formed that way and copied in."""
+        if not compiled.enabled(keys) or type(self)._sample_range is not MultiJittered._sample_range:
+            return False
+        return in_place.grid_into("mj", start, n, *grid_shape(n), keys, generators,
+                                  self.strata(n, dim), out, self.name)

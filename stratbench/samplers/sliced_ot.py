@@ -18,7 +18,6 @@ import torch
 
 from ..core.params import count, positive_int, torch_device
 from .base import Sampler
-from .cell_points import uniform_streams
 
 #: the smallest |theta_j| used in the CDF of a projection in d >= 3 (the closed form divides by
 #: prod |theta_j|); a smaller component is read as this one, which moves a quantile by at most
