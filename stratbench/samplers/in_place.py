@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import queue
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
@@ -39,8 +40,9 @@ from .strata import Stratification, axis_counts
 #: tens of microseconds)
 SPLIT_COORDINATES = 2**16
 
-#: coordinates of uniforms drawn before a loop moves them, so that it reads them from cache
-CACHED_COORDINATES = 2**14
+#: coordinates of uniforms drawn before a loop moves them, on another thread while the next
+#: group is drawn (about the L2 cache in float64)
+GROUP_COORDINATES = 2**17
 
 _POOL: list[ThreadPoolExecutor] = []
 _POOL_LOCK = threading.Lock()
@@ -95,6 +97,58 @@ def over_sets(run, sets: int, coordinates: int) -> None:
     run(bounds[0], bounds[1])
     for future in futures:
         future.result()
+
+
+def drawn_and_formed(generators: list, out: torch.Tensor, form) -> None:
+    """Draw each set's uniforms into ``out`` and call ``form(lo, hi)`` on sets ``lo .. hi - 1``
+    once they are drawn.
+
+    The sets' streams are drawn on the calling thread, one group of about
+    :data:`GROUP_COORDINATES` after another; the other torch threads form each group while
+    the next is drawn (its uniforms still in cache), and the calling thread joins them once
+    everything is drawn. On one torch thread, or below :data:`SPLIT_COORDINATES`,
+    everything runs on the calling thread.
+
+    Parameters
+    ----------
+    generators : list of torch.Generator
+        One per set.
+    out : torch.Tensor
+        ``(sets, count, dim)``, contiguous: the uniforms are drawn into it in its dtype.
+    form : callable
+        ``form(lo, hi)`` moves sets ``lo .. hi - 1`` of ``out`` into their points (a compiled
+        loop that releases the GIL); what it raises is raised here.
+    """
+    sets, count, dim = out.shape
+    group = max(1, GROUP_COORDINATES // max(1, count * dim))
+    groups = [(lo, min(sets, lo + group)) for lo in range(0, sets, group)]
+    helpers = min(torch.get_num_threads() - 1, len(groups) - 1)
+    if helpers < 1 or out.numel() < SPLIT_COORDINATES:
+        uniform_range(generators, count, dim, out.dtype, out)
+        form(0, sets)
+        return
+    drawn: queue.SimpleQueue = queue.SimpleQueue()
+
+    def formed_while_drawn():
+        for lo, hi in iter(drawn.get, None):
+            form(lo, hi)
+
+    futures = [_pool().submit(formed_while_drawn) for _ in range(helpers)]
+    try:
+        for lo, hi in groups:
+            uniform_range(generators[lo:hi], count, dim, out.dtype, out[lo:hi])
+            drawn.put((lo, hi))
+        while True:  # everything drawn: form what the helpers have not taken
+            try:
+                taken = drawn.get_nowait()
+            except queue.Empty:
+                break
+            form(*taken)
+    finally:
+        for _ in futures:
+            drawn.put(None)
+        for future in futures:
+            future.result()
 
 
 def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> np.ndarray | None:
@@ -348,11 +402,12 @@ def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover -
     """Uniforms in ``out`` (``(sets, count * dim)``) moved into their points' cells,
     ``u * scale + lower`` (rounded once where ``fused``, as torch.addcmul does; the tables
     flat, one entry per coordinate of a set), finished in place. float32 goes a tile at a
-    time: the tile scanned for a rounding that crosses a cell edge, then written branch-free
-    (both vectorise) or, with one, through :func:`_finished32`."""
+    time: its uniforms copied aside, the tile written branch-free (it vectorises) and,
+    where a rounding crossed a cell edge, again through :func:`_finished32`."""
     sets, size = out.shape
     width = _ROUNDING_TILE
     full = size - size % width
+    uniforms = np.empty_like(out[0, :width])  # a tile's, kept for the careful pass
     bad = 0
     for s in range(sets):
         row = out[s]
@@ -362,20 +417,20 @@ def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover -
             continue
         for t in range(full // width):
             o = t * width
+            for k in range(width):
+                uniforms[k] = row[o + k]
             crossed = 0
             for k in range(width):
-                v = _jittered(row[o + k], scale[o + k], lower[o + k], fused)
-                crossed += _crossed(np.float32(v), v, counts[o + k])
-            if crossed:
+                v = _jittered(uniforms[k], scale[o + k], lower[o + k], fused)
+                r = np.float32(v)
+                crossed += _crossed(r, v, counts[o + k])
+                row[o + k] = _opened32(r)
+            if crossed:  # the tile again, through _finished32
                 for k in range(width):
                     j = o + k
-                    r = _finished32(_jittered(row[j], scale[j], lower[j], fused), counts[j])
+                    r = _finished32(_jittered(uniforms[k], scale[j], lower[j], fused), counts[j])
                     bad += r != r
                     row[j] = r
-            else:
-                for k in range(width):
-                    j = o + k
-                    row[j] = _opened32(np.float32(_jittered(row[j], scale[j], lower[j], fused)))
         for k in range(full, size):
             r = _finished32(_jittered(row[k], scale[k], lower[k], fused), counts[k])
             bad += r != r
@@ -472,18 +527,17 @@ def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, 
     counts = cell_counts(strata, dim, out.dtype)
     if not served(out) or counts is None:
         return False
-    uniform_range(generators, count, dim, out.dtype, out)
     table = np.array([(dims[0], dims[1] if len(dims) > 1 else -1) for dims in blocks],
                      dtype=np.int64)
     words, target = _uint64(keys.contiguous()), out.numpy()
     single, fused = out.dtype == torch.float32, addcmul_is_fused()
     sizes = np.array(cells, dtype=np.int64)
 
-    def run(lo, hi):
+    def form(lo, hi):
         _raise_if_unrounded(_padded_into(target[lo:hi], start, n, words[lo:hi], table, sizes,
                                          per_cell, fused, counts, single), name)
 
-    over_sets(run, sets, out.numel())
+    drawn_and_formed(generators, out, form)
     return True
 
 
@@ -527,15 +581,14 @@ def latin_into(start: int, n: int, keys: torch.Tensor, generators: list,
     if not served(out) or counts is None:
         return False
     compiled.check_permuted_range("latin_into", n)
-    uniform_range(generators, count, dim, out.dtype, out)
     words, target = _uint64(keys.contiguous()), out.view(sets, count * dim).numpy()
     finish = 2 if out.dtype == torch.float32 else 1
 
-    def run(lo, hi):
+    def form(lo, hi):
         _raise_if_unrounded(compiled._latin(target[lo:hi], start, n, words[lo:hi], _FLOAT64,
                                             finish, counts), name)
 
-    over_sets(run, sets, out.numel())
+    drawn_and_formed(generators, out, form)
     return True
 
 
@@ -583,16 +636,15 @@ def grid_into(loop: str, start: int, n: int, columns: int, rows: int, keys: torc
     if not served(out) or counts is None:
         return False
     compiled.check_grid("grid_into", loop, out.shape, start, n, columns, rows, keys)
-    uniform_range(generators, count, dim, out.dtype, out)
     words, target = _uint64(keys.contiguous()), out.numpy()
     finish = 2 if out.dtype == torch.float32 else 1
     function = compiled._mj_range if loop == "mj" else compiled._cmj_range
 
-    def run(lo, hi):
+    def form(lo, hi):
         _raise_if_unrounded(function(target[lo:hi], start, n, columns, rows, words[lo:hi],
                                      _FLOAT64, finish, counts), name)
 
-    over_sets(run, sets, out.numel())
+    drawn_and_formed(generators, out, form)
     return True
 
 
@@ -834,12 +886,11 @@ def jitter_into(counts: tuple[int, ...], per_cell: int, start: int, generators: 
     target = out.view(sets, count * dim).numpy()
     single, fused = out.dtype == torch.float32, addcmul_is_fused()
 
-    group = max(1, CACHED_COORDINATES // max(1, count * dim))
-    for lo in range(0, sets, group):
-        hi = min(sets, lo + group)
-        uniform_range(generators[lo:hi], count, dim, out.dtype, out[lo:hi])
+    def form(lo, hi):
         _raise_if_unrounded(_cells_into(lower, scale, rounding, single, fused, target[lo:hi]),
                             name)
+
+    drawn_and_formed(generators, out, form)
     return True
 
 
@@ -882,5 +933,5 @@ def shifted_into(base: torch.Tensor, shifts: torch.Tensor, tent: bool, counts: n
     over_sets(run, out.shape[0], out.numel())
 
 
-__all__ = ["SPLIT_COORDINATES", "served", "over_sets", "cell_counts", "gray_into", "round_into",
+__all__ = ["SPLIT_COORDINATES", "GROUP_COORDINATES", "served", "over_sets", "drawn_and_formed", "cell_counts", "gray_into", "round_into",
            "picked_xor", "jitter_into", "latin_into", "grid_into", "padded_into", "shifted_into"]
