@@ -648,16 +648,68 @@ def _finished32(v, c):  # pragma: no cover - compiled
     return r
 
 
+#: coordinates per tile of the loops that round float32 a tile at a time
+_ROUNDING_TILE = 256
+_TINY32_64, _HIGH32_64 = float(_TINY32), float(_HIGH32)
+
+
 @_inlined
-def _stored(v, c, finish):  # pragma: no cover - compiled
-    """A loop's value as it is stored: ``finish`` 0 as computed, 1 finished in float64
-    (:func:`_finished64`), 2 rounded into its cell of ``c`` as float32 (:func:`_finished32`;
-    NaN where the cell holds no float32)."""
-    if finish == 2:
-        return np.float64(_finished32(v, c))
+def _opened64(v):  # pragma: no cover - compiled
+    """:func:`_finished64`, branch-free."""
+    v = _TINY64 if v == 0.0 else v
+    return _HIGH64 if v == 1.0 else v
+
+
+@_inlined
+def _opened32(r):  # pragma: no cover - compiled
+    """A float32 coordinate in [0, 1] nudged into the open cube, branch-free (the selects in
+    float64, where they vectorise)."""
+    x = np.float64(r)
+    x = _TINY32_64 if x == 0.0 else x
+    return np.float32(_HIGH32_64 if x == 1.0 else x)
+
+
+@_inlined
+def _crossed(r, v, c):  # pragma: no cover - compiled
+    """:func:`_off_cell`, branch-free (c = 0: ``floor(0)`` is 0, never crossed)."""
+    k = np.floor(v * c)
+    x = np.float64(r) * c
+    return (x < k) | (x >= k + 1.0)
+
+
+@_inlined
+def _finished_row(values, counts, finish, target):  # pragma: no cover - compiled
+    """float64 ``values`` (a set's coordinates, flat) finished into ``target``: ``finish`` 1
+    in float64 (:func:`_opened64`), 2 as float32 in their cells of ``counts`` (flat, one per
+    coordinate), a tile written branch-free and, where a rounding crossed a cell edge, again
+    through :func:`_finished32` (both vectorise where nothing crossed); returns how many
+    coordinates have no float32 value in their cell."""
+    size = values.shape[0]
     if finish == 1:
-        return _finished64(v)
-    return v
+        for k in range(size):
+            target[k] = _opened64(values[k])
+        return 0
+    width = _ROUNDING_TILE
+    full = size - size % width
+    bad = 0
+    for t in range(full // width):
+        o = t * width
+        crossed = 0
+        for k in range(width):
+            v = values[o + k]
+            r = np.float32(v)
+            crossed += _crossed(r, v, counts[o + k])
+            target[o + k] = _opened32(r)
+        if crossed:
+            for k in range(width):
+                r = _finished32(values[o + k], counts[o + k])
+                bad += r != r
+                target[o + k] = r
+    for k in range(full, size):
+        r = _finished32(values[k], counts[k])
+        bad += r != r
+        target[k] = r
+    return bad
 
 
 # ----------------------------------------------------- Latin and (correlated) multi-jittered
@@ -700,15 +752,15 @@ def latin_range(jitter: torch.Tensor, start: int, n: int, keys: torch.Tensor) ->
     check_permuted_range("latin_range", n)
     _within("latin_range", start, count, n)
     points = jitter.view(sets, count * dim).numpy()
-    _latin(points, start, n, _uint64(keys), points, 0, np.zeros(dim))
+    _latin(points, start, n, _uint64(keys), points, 0, np.zeros(count * dim))
     return jitter
 
 
 @_loop
 def _latin(jitter, start, n, keys, like, finish, counts):  # pragma: no cover - compiled
-    """The Latin loop, computing in ``like``'s dtype and storing as ``finish`` says
-    (:func:`_stored`, ``counts`` each axis's cells); returns how many coordinates have no
-    float32 value in their row."""
+    """The Latin loop: ``finish`` 0 computes in ``like``'s dtype, 1 and 2 in float64 and
+    finish each set (:func:`_finished_row`, ``counts`` each coordinate's cells, flat);
+    returns how many coordinates have no float32 value in their row."""
     sets, size = jitter.shape
     dim = keys.shape[1]
     count = size // dim
@@ -717,19 +769,27 @@ def _latin(jitter, start, n, keys, like, finish, counts):  # pragma: no cover - 
     todo, pattern = work[dim], np.empty(1, np.uint32)
     rows, scale = _in_points_dtype(like, dim, count), _in_points_dtype(like, 1, 1)
     scale[0, 0] = n
+    flat_rows = np.empty(size, np.float64)  # finishing: the rows, then the values, flat
     bad = 0
     for s in range(sets):
         for d in range(dim):
             _fill_range(work[d], start)
             pattern[0] = keys[s, d, 0] & _MASK32
             _permute_array(work[d], pattern, length, (keys[s, d, 1] & _MASK32) % length, todo)
-            rows[d] = work[d]
+            if finish:
+                for i in range(count):
+                    flat_rows[i * dim + d] = work[d, i]
+            else:
+                rows[d] = work[d]
+        if finish:  # in float64, finished as a row (it vectorises)
+            for k in range(size):
+                flat_rows[k] = (jitter[s, k] + flat_rows[k]) / np.float64(n)
+            bad += _finished_row(flat_rows, counts, finish, jitter[s])
+            continue
         for i in range(count):  # coordinate d of point i at i * dim + d
             for d in range(dim):
                 k = i * dim + d
-                r = _stored((jitter[s, k] + rows[d, i]) / scale[0, 0], counts[d], finish)
-                bad += r != r
-                jitter[s, k] = r
+                jitter[s, k] = (jitter[s, k] + rows[d, i]) / scale[0, 0]
     return bad
 
 
@@ -790,7 +850,7 @@ def grid_range(loop: str, jitter: torch.Tensor, start: int, n: int, columns: int
     check_grid(function, loop, jitter.shape, start, n, columns, rows, keys)
     points = jitter.numpy()
     (_mj_range if loop == "mj" else _cmj_range)(points, start, n, columns, rows, _uint64(keys),
-                                                points, 0, np.zeros(jitter.shape[2]))
+                                                points, 0, np.zeros(0), np.zeros((0, 0)))
     return jitter
 
 
@@ -839,10 +899,11 @@ def check_grid(function: str, loop: str, shape: tuple[int, int, int], start: int
 
 
 @_loop
-def _mj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no cover
+def _mj_range(jitter, start, n, m, q, keys, like, finish, counts, flat):  # pragma: no cover
     """The multi-jittered loop, computing in ``like``'s dtype and storing as ``finish``
-    says (:func:`_stored`); returns how many coordinates have no float32 value in their
-    cell."""
+    says: 0 as computed, 1 and 2 in float64, each set finished into ``flat`` (its rows,
+    ``(sets, count * dim)``) by :func:`_finished_row` (``counts`` each coordinate's cells,
+    flat); returns how many coordinates have no float32 value in their cell."""
     sets, count, dim = jitter.shape
     cells = m * q
     length = np.uint64(n if cells == n else cells)  # what the choice of cells permutes
@@ -855,6 +916,7 @@ def _mj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no
     sizes = _in_points_dtype(like, 1, 3)
     sizes[0, 0], sizes[0, 1], sizes[0, 2] = m, q, n
     mf, qf, nf = sizes[0, 0], sizes[0, 1], sizes[0, 2]
+    values = np.empty(count * dim, np.float64)  # a set's coordinates, when finishing
     bad = 0
     for s in range(sets):
         word = 0
@@ -865,9 +927,11 @@ def _mj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no
                 _permute_array(cell, pattern, un, (keys[s, word + 1] & _MASK32) % un, todo)
                 typed[0] = cell
                 for i in range(count):
-                    r = _stored((jitter[s, i, lo] + typed[0, i]) / nf, counts[lo], finish)
-                    bad += r != r
-                    jitter[s, i, lo] = r
+                    v = (jitter[s, i, lo] + typed[0, i]) / nf
+                    if finish:
+                        values[i * dim + lo] = v
+                    else:
+                        jitter[s, i, lo] = v
                 break
             if lo or cells != n:
                 pattern[0] = keys[s, word + 4] & _MASK32
@@ -887,21 +951,25 @@ def _mj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no
             _permute_array(y_sub, patterns, um, (keys[s, word + 3] & _MASK32) % um, todo)
             typed[0], typed[1], typed[2], typed[3] = column, row, x_sub, y_sub
             for i in range(count):
-                x = _stored((typed[0, i] + (typed[2, i] + jitter[s, i, lo]) / qf) / mf,
-                            counts[lo], finish)
-                y = _stored((typed[1, i] + (typed[3, i] + jitter[s, i, lo + 1]) / mf) / qf,
-                            counts[lo + 1], finish)
-                bad += (x != x) + (y != y)
-                jitter[s, i, lo], jitter[s, i, lo + 1] = x, y
+                x = (typed[0, i] + (typed[2, i] + jitter[s, i, lo]) / qf) / mf
+                y = (typed[1, i] + (typed[3, i] + jitter[s, i, lo + 1]) / mf) / qf
+                if finish:
+                    values[i * dim + lo], values[i * dim + lo + 1] = x, y
+                else:
+                    jitter[s, i, lo], jitter[s, i, lo + 1] = x, y
             word += _MJ_PAIR_WORDS
+        if finish:
+            bad += _finished_row(values, counts, finish, flat[s])
     return bad
 
 
 @_loop
-def _cmj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: no cover
+def _cmj_range(jitter, start, n, m, q, keys, like, finish, counts, flat):  # pragma: no cover
     """The correlated multi-jittered loop, computing in ``like``'s dtype and storing as
-    ``finish`` says (:func:`_stored`); returns how many coordinates have no float32 value
-    in their cell."""
+    ``finish`` says: 0 as computed, 1 and 2 in float64, each set finished into ``flat``
+    (its rows, ``(sets, count * dim)``) by :func:`_finished_row` (``counts`` each
+    coordinate's cells, flat); returns how many coordinates have no float32 value in their
+    cell."""
     sets, count, dim = jitter.shape
     cells = m * q
     length = np.uint64(n if cells == n else cells)  # what the pairs' cell order permutes
@@ -915,6 +983,7 @@ def _cmj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: n
     factors = _in_points_dtype(like, 1, 4)
     factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3] = 1.0 / (m * q), 1.0 / m, 1.0 / q, n
     scale, across, down, nf = factors[0, 0], factors[0, 1], factors[0, 2], factors[0, 3]
+    values = np.empty(count * dim, np.float64)  # a set's coordinates, when finishing
     bad = 0
     for s in range(sets):
         for lo in range(0, dim, 2):
@@ -927,9 +996,11 @@ def _cmj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: n
                 _permute_array(cell, pattern, un, shuffle % un, todo)
                 typed[0, :count] = cell
                 for i in range(count):
-                    r = _stored((jitter[s, i, lo] + typed[0, i]) / nf, counts[lo], finish)
-                    bad += r != r
-                    jitter[s, i, lo] = r
+                    v = (jitter[s, i, lo] + typed[0, i]) / nf
+                    if finish:
+                        values[i * dim + lo] = v
+                    else:
+                        jitter[s, i, lo] = v
                 break
             if lo or cells != n:
                 pattern[0] = shuffle
@@ -946,12 +1017,14 @@ def _cmj_range(jitter, start, n, m, q, keys, like, finish, counts):  # pragma: n
                 row = np.uint64(np.float64(cell[i]) / m)
                 column = np.uint64(cell[i]) - row * um
                 typed[0, 0], typed[0, 1] = column, row  # the indices in the points' dtype
-                x = _stored((jitter[s, i, lo] + typed[2, row]) * scale + typed[0, 0] * across,
-                            counts[lo], finish)
-                y = _stored((jitter[s, i, lo + 1] + typed[1, column]) * scale
-                            + typed[0, 1] * down, counts[lo + 1], finish)
-                bad += (x != x) + (y != y)
-                jitter[s, i, lo], jitter[s, i, lo + 1] = x, y
+                x = (jitter[s, i, lo] + typed[2, row]) * scale + typed[0, 0] * across
+                y = (jitter[s, i, lo + 1] + typed[1, column]) * scale + typed[0, 1] * down
+                if finish:
+                    values[i * dim + lo], values[i * dim + lo + 1] = x, y
+                else:
+                    jitter[s, i, lo], jitter[s, i, lo + 1] = x, y
+        if finish:
+            bad += _finished_row(values, counts, finish, flat[s])
     return bad
 
 

@@ -30,9 +30,10 @@ import torch
 
 from . import compiled
 from .cell_points import point_index, points_cell_lower, uniform_range
-from .compiled import (_HIGH32, _HIGH64, _MASK32, _ONE32, _TINY32, _TINY64, _ZERO32, AVAILABLE,
-                       _fill_range, _finished32, _finished64, _fused_multiply_add, _inlined,
-                       _loop, _lowest_set_bit, _off_cell, _permute_array, _scratch, _uint64,
+from .compiled import (_HIGH32, _MASK32, _ONE32, _ROUNDING_TILE, _TINY32, _ZERO32, AVAILABLE,
+                       _crossed, _fill_range, _finished32, _finished_row,
+                       _fused_multiply_add, _inlined, _loop, _lowest_set_bit, _off_cell,
+                       _opened32, _opened64, _permute_array, _scratch, _uint64,
                        addcmul_is_fused, enabled)
 from .strata import Stratification, axis_counts
 
@@ -178,33 +179,8 @@ def cell_counts(strata: list[Stratification], dim: int, dtype: torch.dtype) -> n
     return table
 
 
-_TINY32_64, _HIGH32_64 = float(_TINY32), float(_HIGH32)
 #: the dtype witness of the loops that compute in float64 whatever they store
 _FLOAT64 = np.empty(0, np.float64)
-
-
-@_inlined
-def _opened32(r):  # pragma: no cover - compiled
-    """A float32 coordinate in [0, 1] nudged into the open cube, branch-free (the selects in
-    float64, where they vectorise)."""
-    x = np.float64(r)
-    x = _TINY32_64 if x == 0.0 else x
-    return np.float32(_HIGH32_64 if x == 1.0 else x)
-
-
-@_inlined
-def _opened64(v):  # pragma: no cover - compiled
-    """:func:`_finished64`, branch-free."""
-    v = _TINY64 if v == 0.0 else v
-    return _HIGH64 if v == 1.0 else v
-
-
-@_inlined
-def _crossed(r, v, c):  # pragma: no cover - compiled
-    """:func:`_off_cell`, branch-free (c = 0: ``floor(0)`` is 0, never crossed)."""
-    k = np.floor(v * c)
-    x = np.float64(r) * c
-    return (x < k) | (x >= k + 1.0)
 
 
 @_inlined
@@ -393,8 +369,6 @@ def _shifted_into(base, shifts, tent, counts, single, out):  # pragma: no cover 
     return bad
 
 
-#: coordinates per tile of the loops that round float32 a tile at a time
-_ROUNDING_TILE = 256
 
 
 @_loop
@@ -439,18 +413,20 @@ def _cells_into(lower, scale, counts, single, fused, out):  # pragma: no cover -
 
 
 @_loop
-def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, single):
+def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, finish, flat):
     # pragma: no cover - compiled
     """Padded sets in place of their uniforms in ``out`` (``(sets, count, dim)``): block b
     (axes ``blocks[b, 0]`` and, where ``blocks[b, 1] >= 0``, ``blocks[b, 1]``; ``cells[b]``
     cells per axis) puts point i in cell ``pi_b(i) // per_cell`` of its jittered grid, pi_0
     the identity and pi_b the rotated permutation of key words 2b - 2 and 2b - 1; the
     coordinate is ``u * (1 / m) + corner`` (rounded once where ``fused``, as torch.addcmul
-    does), finished in place (``counts``: each axis's cells, for the float32 rounding)."""
+    does), each set finished into ``flat`` (its rows) by :func:`_finished_row` as ``finish``
+    says (``counts``: each coordinate's cells, flat)."""
     sets, count, dim = out.shape
     length = np.uint64(n)
     work = _scratch(count, 2)
     where, todo, pattern = work[0], work[1], np.empty(1, np.uint32)
+    values = np.empty(count * dim, np.float64)
     bad = 0
     for s in range(sets):
         target = out[s]
@@ -471,13 +447,9 @@ def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, si
                     digits = ((cell, first), (cell, first))
                 for t in range(2 if second >= 0 else 1):
                     digit, axis = digits[t]
-                    v = _jittered(target[i, axis], scale, np.float64(digit) * scale, fused)
-                    if single:
-                        r = _finished32(v, counts[axis])
-                        bad += r != r
-                        target[i, axis] = r
-                    else:
-                        target[i, axis] = _finished64(v)
+                    values[i * dim + axis] = _jittered(target[i, axis], scale,
+                                                       np.float64(digit) * scale, fused)
+        bad += _finished_row(values, counts, finish, flat[s])
     return bad
 
 
@@ -530,12 +502,13 @@ def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, 
     table = np.array([(dims[0], dims[1] if len(dims) > 1 else -1) for dims in blocks],
                      dtype=np.int64)
     words, target = _uint64(keys.contiguous()), out.numpy()
-    single, fused = out.dtype == torch.float32, addcmul_is_fused()
+    flat, fused = out.view(sets, count * dim).numpy(), addcmul_is_fused()
+    finish, counts = (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
     sizes = np.array(cells, dtype=np.int64)
 
     def form(lo, hi):
         _raise_if_unrounded(_padded_into(target[lo:hi], start, n, words[lo:hi], table, sizes,
-                                         per_cell, fused, counts, single), name)
+                                         per_cell, fused, counts, finish, flat[lo:hi]), name)
 
     drawn_and_formed(generators, out, form)
     return True
@@ -582,7 +555,7 @@ def latin_into(start: int, n: int, keys: torch.Tensor, generators: list,
         return False
     compiled.check_permuted_range("latin_into", n)
     words, target = _uint64(keys.contiguous()), out.view(sets, count * dim).numpy()
-    finish = 2 if out.dtype == torch.float32 else 1
+    finish, counts = (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
 
     def form(lo, hi):
         _raise_if_unrounded(compiled._latin(target[lo:hi], start, n, words[lo:hi], _FLOAT64,
@@ -637,12 +610,13 @@ def grid_into(loop: str, start: int, n: int, columns: int, rows: int, keys: torc
         return False
     compiled.check_grid("grid_into", loop, out.shape, start, n, columns, rows, keys)
     words, target = _uint64(keys.contiguous()), out.numpy()
-    finish = 2 if out.dtype == torch.float32 else 1
+    flat = out.view(sets, count * dim).numpy()
+    finish, counts = (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
     function = compiled._mj_range if loop == "mj" else compiled._cmj_range
 
     def form(lo, hi):
         _raise_if_unrounded(function(target[lo:hi], start, n, columns, rows, words[lo:hi],
-                                     _FLOAT64, finish, counts), name)
+                                     _FLOAT64, finish, counts, flat[lo:hi]), name)
 
     drawn_and_formed(generators, out, form)
     return True
@@ -651,32 +625,10 @@ def grid_into(loop: str, start: int, n: int, columns: int, rows: int, keys: torc
 @_loop
 def _rounded_into(points, counts, out):  # pragma: no cover - compiled
     """float64 points (``(rows, width)``, ``dim`` innermost) as float32 in their cells, into
-    ``out``; ``counts`` one row's cell counts, flat. A tile is written branch-free (it
-    vectorises) and, where a rounding crossed a cell edge, again through
-    :func:`_finished32`."""
-    rows, size = points.shape
-    width = _ROUNDING_TILE
-    full = size - size % width
+    ``out`` (:func:`_finished_row` of each row; ``counts`` one row's cell counts, flat)."""
     bad = 0
-    for s in range(rows):
-        row, target = points[s], out[s]
-        for t in range(full // width):
-            o = t * width
-            crossed = 0
-            for k in range(width):
-                v = row[o + k]
-                r = np.float32(v)
-                crossed += _crossed(r, v, counts[o + k])
-                target[o + k] = _opened32(r)
-            if crossed:
-                for k in range(width):
-                    r = _finished32(row[o + k], counts[o + k])
-                    bad += r != r
-                    target[o + k] = r
-        for k in range(full, size):
-            r = _finished32(row[k], counts[k])
-            bad += r != r
-            target[k] = r
+    for s in range(points.shape[0]):
+        bad += _finished_row(points[s], counts, 2, out[s])
     return bad
 
 
