@@ -615,16 +615,6 @@ _ZERO32, _ONE32 = np.float32(0.0), np.float32(1.0)
 
 
 @_inlined
-def _finished64(v):  # pragma: no cover - compiled
-    """A float64 coordinate in [0, 1] nudged into the open cube."""
-    if v == 0.0:
-        return _TINY64
-    if v == 1.0:
-        return _HIGH64
-    return v
-
-
-@_inlined
 def _off_cell(r, v, c):  # pragma: no cover - compiled
     """Whether the float32 ``r`` left float64 ``v``'s cell of ``c`` cells (c = 0: none)."""
     if c == 0.0:
@@ -655,7 +645,8 @@ _TINY32_64, _HIGH32_64 = float(_TINY32), float(_HIGH32)
 
 @_inlined
 def _opened64(v):  # pragma: no cover - compiled
-    """:func:`_finished64`, branch-free."""
+    """A float64 coordinate in [0, 1] nudged into the open cube (exact 0 to the smallest
+    normal, exact 1 to the float64 below it), branch-free."""
     v = _TINY64 if v == 0.0 else v
     return _HIGH64 if v == 1.0 else v
 
