@@ -693,7 +693,12 @@ def round_into(points: torch.Tensor, strata: list[Stratification], out: torch.Te
         shape = (rows, points.numel() // max(rows, 1))
         source = points.contiguous().view(shape).numpy()
         row_counts = np.tile(counts[:, 0], shape[1] // max(dim, 1))
-        _raise_if_unrounded(_rounded_into(source, row_counts, out.view(shape).numpy()), name)
+        target = out.view(shape).numpy()
+
+        def run(lo, hi):
+            _raise_if_unrounded(_rounded_into(source[lo:hi], row_counts, target[lo:hi]), name)
+
+        over_sets(run, rows, points.numel())
     else:
         source = points.contiguous().view(-1).numpy()
         _raise_if_unrounded(_rounded_into_many(source, counts, out.view(-1).numpy()), name)
