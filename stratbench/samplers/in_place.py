@@ -19,6 +19,7 @@ run with one torch thread each, a call stays on its own thread).
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import queue
@@ -797,6 +798,21 @@ def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: in
     over_sets(run, out.shape[0], out.numel())
 
 
+@functools.lru_cache(maxsize=4)
+def _cell_tables(counts: tuple[int, ...], per_cell: int, start: int, count: int,
+                 rounding: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+    """:func:`jitter_into`'s read-only tables for points ``[start, start + count)``, flat:
+    each coordinate's cell corner, the cell width and its axis's count for the float32
+    rounding (the engine forms every unit of a run from the same ones)."""
+    index = point_index(start, start + count, "cpu")
+    lower = points_cell_lower(counts, per_cell, index, torch.float64).numpy().reshape(-1)
+    scale = np.tile(1.0 / np.array(counts, dtype=np.float64), count)
+    tables = lower, scale, np.tile(np.array(rounding, dtype=np.float64), count)
+    for table in tables:
+        table.setflags(write=False)
+    return tables
+
+
 def jitter_into(counts: tuple[int, ...], per_cell: int, start: int, generators: list,
                 strata: list[Stratification], out: torch.Tensor, name: str) -> bool:
     """Points ``[start, start + count)`` of jittered grids, formed in ``out``: each set's
@@ -836,10 +852,8 @@ def jitter_into(counts: tuple[int, ...], per_cell: int, start: int, generators: 
     if not served(out) or rounding is None:
         return False
     sets, count, dim = out.shape
-    index = point_index(start, start + count, "cpu")
-    lower = points_cell_lower(counts, per_cell, index, torch.float64).numpy().reshape(-1)
-    scale = np.tile(1.0 / np.array(counts, dtype=np.float64), count)
-    rounding = np.tile(rounding, count)
+    lower, scale, rounding = _cell_tables(tuple(counts), per_cell, start, count,
+                                          tuple(rounding))
     target = out.view(sets, count * dim).numpy()
     single, fused = out.dtype == torch.float32, addcmul_is_fused()
 
