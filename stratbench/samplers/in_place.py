@@ -454,6 +454,17 @@ def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, fi
     return bad
 
 
+def _finishing(strata: list[Stratification], out: torch.Tensor) -> tuple[int, np.ndarray] | None:
+    """How the loops that form in float64 finish into ``out``: 1 (float64) or 2 (float32) and
+    each coordinate's cell count for the float32 rounding, flat over a set's coordinates;
+    None where the loops cannot serve ``out`` or an axis has several counts."""
+    sets, count, dim = out.shape
+    counts = cell_counts(strata, dim, out.dtype)
+    if not served(out) or counts is None:
+        return None
+    return (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
+
+
 def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, ...]],
                 cells: list[int], per_cell: int, strata: list[Stratification], generators: list,
                 out: torch.Tensor, name: str) -> bool:
@@ -496,15 +507,14 @@ def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, 
     ValueError
         If a float32 coordinate's cell holds no float32 value.
     """
-    sets, count, dim = out.shape
-    counts = cell_counts(strata, dim, out.dtype)
-    if not served(out) or counts is None:
+    finishing = _finishing(strata, out)
+    if finishing is None:
         return False
+    (finish, counts), (sets, count, dim) = finishing, out.shape
     table = np.array([(dims[0], dims[1] if len(dims) > 1 else -1) for dims in blocks],
                      dtype=np.int64)
     words, target = _uint64(keys.contiguous()), out.numpy()
     flat, fused = out.view(sets, count * dim).numpy(), addcmul_is_fused()
-    finish, counts = (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
     sizes = np.array(cells, dtype=np.int64)
 
     def form(lo, hi):
@@ -550,13 +560,12 @@ def latin_into(start: int, n: int, keys: torch.Tensor, generators: list,
     ValueError
         If a float32 coordinate's row holds no float32 value.
     """
-    sets, count, dim = out.shape
-    counts = cell_counts(strata, dim, out.dtype)
-    if not served(out) or counts is None:
+    finishing = _finishing(strata, out)
+    if finishing is None:
         return False
+    (finish, counts), (sets, count, dim) = finishing, out.shape
     compiled.check_permuted_range("latin_into", n)
     words, target = _uint64(keys.contiguous()), out.view(sets, count * dim).numpy()
-    finish, counts = (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
 
     def form(lo, hi):
         _raise_if_unrounded(compiled._latin(target[lo:hi], start, n, words[lo:hi], _FLOAT64,
@@ -605,14 +614,13 @@ def grid_into(loop: str, start: int, n: int, columns: int, rows: int, keys: torc
     ValueError
         If a float32 coordinate's cell holds no float32 value.
     """
-    sets, count, dim = out.shape
-    counts = cell_counts(strata, dim, out.dtype)
-    if not served(out) or counts is None:
+    finishing = _finishing(strata, out)
+    if finishing is None:
         return False
+    (finish, counts), (sets, count, dim) = finishing, out.shape
     compiled.check_grid("grid_into", loop, out.shape, start, n, columns, rows, keys)
     words, target = _uint64(keys.contiguous()), out.numpy()
     flat = out.view(sets, count * dim).numpy()
-    finish, counts = (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
     function = compiled._mj_range if loop == "mj" else compiled._cmj_range
 
     def form(lo, hi):
