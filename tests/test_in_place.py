@@ -164,3 +164,14 @@ def test_the_compiled_jitter_rounds_as_torch_addcmul_does():
                          generator=torch.Generator().manual_seed(5))
     separate = (c + a * b != torch.addcmul(c, a, b)).any()
     assert bool(separate) == compiled.addcmul_is_fused()
+
+
+def test_the_fused_multiply_add_rounds_once():
+    """a * b + c with a single rounding: (1 + 2^-30)^2 - 1 keeps its 2^-60 term, which a
+    rounded product loses."""
+    compiled._compile_pending()  # binds the helper to its numba intrinsic
+    fma = compiled._fused_multiply_add
+    fused = compiled.numba.njit(lambda a, b, c: fma(a, b, c))
+    tiny = 2.0**-30
+    assert fused(1 + tiny, 1 + tiny, -1.0) == 2 * tiny + tiny * tiny
+    assert (1 + tiny) * (1 + tiny) - 1.0 == 2 * tiny

@@ -40,6 +40,7 @@ B. Burley, "Practical Hash-based Owen Scrambling", Journal of Computer Graphics 
 
 from __future__ import annotations
 
+import fractions
 import functools
 import importlib
 import importlib.util
@@ -311,9 +312,10 @@ def _fma_intrinsic():
 
 
 @_intrinsic(_fma_intrinsic)
-def _fused_multiply_add(a, b, c):  # pragma: no cover - compiled
-    """a * b + c with one rounding (what ``torch.addcmul`` computes on CPUs with FMA)."""
-    raise NotImplementedError("compiled loops only")
+def _fused_multiply_add(a, b, c):
+    """a * b + c with one rounding (what ``torch.addcmul`` computes on CPUs with FMA); in
+    Python through exact fractions, in the loops ``llvm.fma``."""
+    return float(fractions.Fraction(a) * fractions.Fraction(b) + fractions.Fraction(c))
 
 
 @functools.cache
