@@ -13,6 +13,7 @@ place of its uniforms writes no other memory the size of the chunk.
 
 from __future__ import annotations
 
+import math
 import threading
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -71,9 +72,7 @@ def drawing(native: torch.dtype | None, into: torch.Tensor | None = None):
 
 def _scratch(shape: tuple[int, ...]) -> torch.Tensor:
     """A float64 tensor of ``shape`` (contents undefined), reused by this thread's calls."""
-    size = 1
-    for length in shape:
-        size *= length
+    size = math.prod(shape)
     if size > SCRATCH_COORDINATES:
         return torch.empty(shape, dtype=torch.float64)
     held = getattr(_SCRATCH, "tensor", None)

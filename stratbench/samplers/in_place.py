@@ -3,18 +3,28 @@
 :meth:`Sampler.sample_chunk(..., out=buffer) <stratbench.samplers.base.Sampler.sample_chunk>`
 writes a chunk into memory the caller reuses, with no temporary the size of the chunk. A
 layout serves it through its own ``_form_into``; those of the digital nets (Sobol' without a
-scramble, with a digital shift or with the linear matrix scramble) and of the shifted sets
-(lattice rules, Kronecker sequences) run the loops here, which compute, bit for bit, what
+scramble, with a digital shift or with the linear matrix scramble), of the shifted sets
+(lattice rules, Kronecker sequences) and of the jittering layouts (jittered, grid, Latin,
+multi-jittered, correlated multi-jittered, padded: their uniforms drawn into the buffer,
+then moved into their cells there) run the loops here, which compute, bit for bit, what
 their torch operations and :meth:`~stratbench.samplers.base.Sampler._finish` compute: the
-same float64 operations in the same order, then, for float32, the rounding of
+same float64 operations in the same order (a fused multiply-add where ``torch.addcmul``
+fuses one), then, for float32, the rounding of
 :func:`~stratbench.samplers.strata.round_into_strata` (nearest float32, one step back
 towards the float64 value where that left one of the coordinate's declared cells) and the
 open-cube nudge of exact 0 or 1 (:func:`~stratbench.core.numerics.open_unit_interval`). The
 tests compare both paths on every layout served.
 
-:func:`over_sets` cuts a batch of sets into contiguous slices, one per torch thread: the loops
-release the GIL, so the slices run side by side (inside the engine's worker threads, which
-run with one torch thread each, a call stays on its own thread).
+The loops that vectorise run over flat tiles of fixed length with offsets that numba need
+not wrap (a ``range`` with a step, a ``min`` bound or a possibly negative index keeps LLVM
+from vectorising); float32 is rounded a tile at a time, again through the careful rounding
+only in a tile where a rounding crossed a cell edge.
+
+:func:`over_sets` cuts a batch of sets into contiguous slices, one per torch thread, and
+:func:`drawn_and_formed` forms groups of sets on the other threads while the calling thread
+draws the next: the loops release the GIL, so the work runs side by side (inside the
+engine's worker threads, which run with one torch thread each, a call stays on its own
+thread).
 """
 
 from __future__ import annotations
