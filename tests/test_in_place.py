@@ -162,8 +162,8 @@ def test_the_compiled_jitter_rounds_as_torch_addcmul_does():
     probability below 1e-100."""
     a, b, c = torch.rand(3, 4097, dtype=torch.float64,
                          generator=torch.Generator().manual_seed(5))
-    separate = (c + a * b != torch.addcmul(c, a, b)).any()
-    assert bool(separate) == compiled.addcmul_is_fused()
+    fused_somewhere = bool((c + a * b != torch.addcmul(c, a, b)).any())
+    assert (compiled.addcmul_is_fused() is False) == (not fused_somewhere)
 
 
 def test_the_fused_multiply_add_rounds_once():
@@ -175,3 +175,30 @@ def test_the_fused_multiply_add_rounds_once():
     tiny = 2.0**-30
     assert fused(1 + tiny, 1 + tiny, -1.0) == 2 * tiny + tiny * tiny
     assert (1 + tiny) * (1 + tiny) - 1.0 == 2 * tiny
+
+
+@pytest.mark.parametrize("name, params, dim, n", [
+    ("multi_jittered", {}, 2, 1009), ("correlated_multi_jittered", {}, 2, 1000),
+    ("correlated_multi_jittered", {"aspect": 2}, 4, 4096)])
+def test_sets_that_declare_no_strata_keep_their_float32_arithmetic(name, params, dim, n):
+    """Kensler's grid short of n cells: no declared strata, so a float32 set is formed in
+    float32 (in the buffer too), not in float64 and rounded."""
+    layout = sb.samplers.get(name, **params)
+    assert layout.admits(n, dim) and not layout.strata(n, dim)
+    for dtype in (torch.float64, torch.float32):
+        reference = _chunk(layout, n, dim, 0, 3, dtype)
+        buffer = torch.full(reference.shape, 7.0, dtype=dtype)
+        got = _chunk(layout, n, dim, 0, 3, dtype, out=buffer)
+        assert got.data_ptr() == buffer.data_ptr() and torch.equal(got, reference), dtype
+
+
+@pytest.mark.parametrize("name", ["jittered", "independent", "latin_hypercube", "padded"])
+def test_a_float64_buffer_inside_drawing_float32_gets_the_widened_set(name):
+    from stratbench.samplers.cell_points import drawing
+    layout = sb.samplers.get(name)
+    n = layout.round_n(64, 2)
+    with drawing(torch.float32):
+        reference = _chunk(layout, n, 2, 0, 2, torch.float64)
+        got = _chunk(layout, n, 2, 0, 2, torch.float64, out=torch.full_like(reference, 7.0))
+    assert torch.equal(got, reference)
+    assert not torch.equal(reference, _chunk(layout, n, 2, 0, 2, torch.float64))  # other draws

@@ -82,7 +82,7 @@ from ..core.numerics import open_unit_interval
 from ..core.params import count
 from ..core.params import dtype as as_dtype
 from . import in_place, rates
-from .cell_points import drawing
+from .cell_points import drawing, widening
 from .strata import FLOAT32_CELLS, Stratification, finest_count, round_into_strata
 
 
@@ -784,7 +784,10 @@ class Sampler(ABC):
         if out is not None:
             generators = list(generators)
             self._check_out(out, (len(generators), stop - start, dim), dtype, generators)
-            if not self._form_into(n, dim, start, stop, keys, generators, out):
+            # inside drawing(float32) a float64 set draws float32 uniforms: the loops that
+            # draw into the buffer do not, so the set is formed as without out
+            if widening(dtype) or not self._form_into(n, dim, start, stop, keys, generators,
+                                                      out):
                 self._formed_into(n, dim, start, stop, keys, generators, out)
             return out
         strata, drawn = self._drawing(n, dim, dtype)

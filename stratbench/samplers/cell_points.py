@@ -28,6 +28,7 @@ class _Drawing:
 
     native: torch.dtype | None
     into: torch.Tensor | None
+    holds_scratch: bool = False
 
 
 _DRAWING: ContextVar[_Drawing | None] = ContextVar("stratbench_uniform_drawing", default=None)
@@ -46,7 +47,8 @@ def drawing(native: torch.dtype | None, into: torch.Tensor | None = None):
     uniforms as a float32 set draws them (so ``with drawing(torch.float32):`` around a
     float64 call gives the float64 set that a float32 set is rounded from). The first block
     whose shape is ``into``'s is drawn into ``into`` (float32 ones are then widened into a
-    reused scratch tensor); a later block is drawn into memory of its own.
+    scratch tensor this thread reuses: valid until the next such block on the thread); a
+    later block is drawn into memory of its own.
 
     Parameters
     ----------
@@ -63,18 +65,42 @@ def drawing(native: torch.dtype | None, into: torch.Tensor | None = None):
     outer = _DRAWING.get()
     if native is None and outer is not None:
         native = outer.native
-    token = _DRAWING.set(_Drawing(native, into))
+    state = _Drawing(native, into)
+    token = _DRAWING.set(state)
     try:
         yield
     finally:
         _DRAWING.reset(token)
+        if state.holds_scratch:
+            _SCRATCH.busy = False
 
 
-def _scratch(shape: tuple[int, ...]) -> torch.Tensor:
-    """A float64 tensor of ``shape`` (contents undefined), reused by this thread's calls."""
+def widening(dtype: torch.dtype) -> bool:
+    """Whether a ``dtype`` block is drawn in float32 and widened here (a float64 block inside
+    ``drawing(torch.float32)``).
+
+    Parameters
+    ----------
+    dtype : torch.dtype
+        The dtype a call asks for.
+
+    Returns
+    -------
+    bool
+        True for float64 inside an enclosing ``drawing(torch.float32)``.
+    """
+    draws = _DRAWING.get()
+    return dtype == torch.float64 and draws is not None and draws.native == torch.float32
+
+
+def _scratch(shape: tuple[int, ...], draws: _Drawing) -> torch.Tensor:
+    """A float64 tensor of ``shape`` (contents undefined): this thread's reused scratch, held
+    by ``draws`` until its block ends, or new memory where the scratch is held already (a
+    set formed inside another's forming) or ``shape`` is larger than it is kept."""
     size = math.prod(shape)
-    if size > SCRATCH_COORDINATES:
+    if size > SCRATCH_COORDINATES or getattr(_SCRATCH, "busy", False):
         return torch.empty(shape, dtype=torch.float64)
+    _SCRATCH.busy = draws.holds_scratch = True
     held = getattr(_SCRATCH, "tensor", None)
     if held is None or held.numel() < size:
         held = _SCRATCH.tensor = torch.empty(size, dtype=torch.float64)
@@ -144,7 +170,7 @@ def uniform_range(generators: list[torch.Generator], rows: int, cols: int,
     if native == dtype:
         return out
     if buffered and device.type == "cpu":
-        return _scratch(shape).copy_(out)
+        return _scratch(shape, draws).copy_(out)
     return out.to(dtype)
 
 

@@ -319,21 +319,23 @@ def _fused_multiply_add(a, b, c):
 
 
 @functools.cache
-def addcmul_is_fused() -> bool:
+def addcmul_is_fused() -> bool | None:
     """Whether ``torch.addcmul`` on this CPU rounds ``c + a * b`` once (a fused multiply-add),
     at every position of a tensor: the loops that reproduce it bit for bit need to know.
 
     Returns
     -------
-    bool
-        True where every element of a probe that tells the two apart comes out fused.
+    bool or None
+        True where every element of a probe that tells the two apart comes out fused, False
+        where none does, None where some do (a fused vector body beside an unfused tail: no
+        loop reproduces that, so the callers form those sets with torch).
     """
     tiny = 2.0**-30
     size = 1031  # vectorised body and scalar tail
     a = torch.full((size,), 1.0 + tiny, dtype=torch.float64)
     c = torch.full((size,), -1.0, dtype=torch.float64)
-    got = torch.addcmul(c, a, a)
-    return bool((got == 2 * tiny + tiny * tiny).all())
+    fused = torch.addcmul(c, a, a) == 2 * tiny + tiny * tiny
+    return True if bool(fused.all()) else (False if not bool(fused.any()) else None)
 
 
 # ----------------------------------------------------------------------------- preconditions

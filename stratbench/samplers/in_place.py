@@ -145,8 +145,9 @@ def drawn_and_formed(generators: list, out: torch.Tensor, form) -> None:
         for lo, hi in iter(drawn.get, None):
             form(lo, hi)
 
-    futures = [_pool().submit(formed_while_drawn) for _ in range(helpers)]
+    futures = []
     try:
+        futures.extend(_pool().submit(formed_while_drawn) for _ in range(helpers))
         for lo, hi in groups:
             uniform_range(generators[lo:hi], count, dim, out.dtype, out[lo:hi])
             drawn.put((lo, hi))
@@ -467,11 +468,13 @@ def _padded_into(out, start, n, keys, blocks, cells, per_cell, fused, counts, fi
 def _finishing(strata: list[Stratification], out: torch.Tensor) -> tuple[int, np.ndarray] | None:
     """How the loops that form in float64 finish into ``out``: 1 (float64) or 2 (float32) and
     each coordinate's cell count for the float32 rounding, flat over a set's coordinates;
-    None where the loops cannot serve ``out`` or an axis has several counts."""
+    None where the loops cannot serve ``out``, an axis has several counts, or a float32 set
+    declares no strata (its layout forms it in float32: the base class's path does that in
+    the buffer)."""
     sets, count, dim = out.shape
     counts = cell_counts(strata, dim, out.dtype)
-    if not served(out) or counts is None:
-        return None
+    if not served(out) or counts is None or (out.dtype == torch.float32 and not strata):
+        return None  # float32 without strata: the set is formed in float32 itself
     return (2 if out.dtype == torch.float32 else 1), np.tile(counts, count)
 
 
@@ -517,14 +520,14 @@ def padded_into(start: int, n: int, keys: torch.Tensor, blocks: list[tuple[int, 
     ValueError
         If a float32 coordinate's cell holds no float32 value.
     """
-    finishing = _finishing(strata, out)
-    if finishing is None:
+    finishing, fused = _finishing(strata, out), addcmul_is_fused()
+    if finishing is None or fused is None:
         return False
     (finish, counts), (sets, count, dim) = finishing, out.shape
     table = np.array([(dims[0], dims[1] if len(dims) > 1 else -1) for dims in blocks],
                      dtype=np.int64)
     words, target = _uint64(keys.contiguous()), out.numpy()
-    flat, fused = out.view(sets, count * dim).numpy(), addcmul_is_fused()
+    flat = out.view(sets, count * dim).numpy()
     sizes = np.array(cells, dtype=np.int64)
 
     def form(lo, hi):
@@ -816,7 +819,7 @@ def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: in
     over_sets(run, out.shape[0], out.numel())
 
 
-@functools.lru_cache(maxsize=4)
+@functools.lru_cache(maxsize=2)
 def _cell_tables(counts: tuple[int, ...], per_cell: int, start: int, count: int,
                  rounding: tuple[float, ...]) -> tuple[np.ndarray, ...]:
     """:func:`jitter_into`'s read-only tables for points ``[start, start + count)``, flat:
@@ -866,14 +869,14 @@ def jitter_into(counts: tuple[int, ...], per_cell: int, start: int, generators: 
     ValueError
         If a float32 coordinate's cell holds no float32 value.
     """
-    rounding = cell_counts(strata, len(counts), out.dtype)
-    if not served(out) or rounding is None:
+    rounding, fused = cell_counts(strata, len(counts), out.dtype), addcmul_is_fused()
+    if not served(out) or rounding is None or fused is None:
         return False
     sets, count, dim = out.shape
     lower, scale, rounding = _cell_tables(tuple(counts), per_cell, start, count,
                                           tuple(rounding))
     target = out.view(sets, count * dim).numpy()
-    single, fused = out.dtype == torch.float32, addcmul_is_fused()
+    single = out.dtype == torch.float32
 
     def form(lo, hi):
         _raise_if_unrounded(_cells_into(lower, scale, rounding, single, fused, target[lo:hi]),
