@@ -29,7 +29,6 @@ thread).
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 import queue
@@ -819,19 +818,15 @@ def gray_into(columns: torch.Tensor, first: torch.Tensor, start: int, digits: in
     over_sets(run, out.shape[0], out.numel())
 
 
-@functools.lru_cache(maxsize=2)
 def _cell_tables(counts: tuple[int, ...], per_cell: int, start: int, count: int,
                  rounding: tuple[float, ...]) -> tuple[np.ndarray, ...]:
-    """:func:`jitter_into`'s read-only tables for points ``[start, start + count)``, flat:
+    """:func:`jitter_into`'s tables for points ``[start, start + count)``, flat:
     each coordinate's cell corner, the cell width and its axis's count for the float32
-    rounding (the engine forms every unit of a run from the same ones)."""
+    rounding."""
     index = point_index(start, start + count, "cpu")
     lower = points_cell_lower(counts, per_cell, index, torch.float64).numpy().reshape(-1)
     scale = np.tile(1.0 / np.array(counts, dtype=np.float64), count)
-    tables = lower, scale, np.tile(np.array(rounding, dtype=np.float64), count)
-    for table in tables:
-        table.setflags(write=False)
-    return tables
+    return lower, scale, np.tile(np.array(rounding, dtype=np.float64), count)
 
 
 def jitter_into(counts: tuple[int, ...], per_cell: int, start: int, generators: list,
