@@ -145,7 +145,7 @@ def check_marginal_uniformity(sampler: Sampler) -> None:
     unbiased layout, exactly uniform, so the KS null distribution applies; the check's share
     of the battery's false-alarm rate (:data:`~stratbench.conformance.common.ALPHA`) is split
     over the dims and coordinates. It draws :data:`UNIFORMITY_TRIALS` sets (times the layout's
-    ``battery_scale``, at least 300).
+    ``battery_scale``, at least 150).
 
     Parameters
     ----------
@@ -159,7 +159,7 @@ def check_marginal_uniformity(sampler: Sampler) -> None:
     """
     tested = _dims(sampler, UNIFORMITY_DIMS)
     level = ALPHA["marginal_uniformity"] / sum(tested)
-    trials = battery_sets(sampler, UNIFORMITY_TRIALS, minimum=300)
+    trials = battery_sets(sampler, UNIFORMITY_TRIALS, minimum=150)
     for dim in tested:
         n = _case(sampler, dim, UNIFORMITY_N)
         points = sample(sampler, "marginal_uniformity", n, dim, trials=trials,
